@@ -1,0 +1,1 @@
+"""cdi_rl: reward machines, worlds and learning for Curiosity-Driven Imagination."""
