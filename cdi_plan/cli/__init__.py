@@ -1,0 +1,1 @@
+"""Command-line entry points (the only code in cdi_plan that prints or exits)."""
