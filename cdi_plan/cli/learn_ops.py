@@ -1,0 +1,91 @@
+"""``cdi-learn-ops``: learn a lifted PDDL domain from a transitions JSONL file."""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from collections.abc import Iterator
+from typing import IO
+
+import click
+
+from cdi_plan.cli.common import open_input, reporting_errors
+from cdi_plan.exceptions import InputError
+from cdi_plan.io.files import write_text_atomic
+from cdi_plan.io.transitions import iter_records
+from cdi_plan.learn import LearnerConfig, OperatorLearner
+from cdi_plan.pddl_build import NameMap, domain_to_text
+
+_PROGRESS_MIN_BYTES = 1 << 20
+
+
+@click.command(context_settings={"help_option_names": ["-h", "--help"]})
+@click.argument("transitions", metavar="TRANSITIONS.jsonl")
+@click.option(
+    "-o", "--output", metavar="DOMAIN.pddl", help="Write the domain here (default: stdout)."
+)
+@click.option(
+    "--mode",
+    type=click.Choice(["auto", "labelled", "effects"]),
+    default="auto",
+    show_default=True,
+    help="labelled: one operator per action; effects: one per distinct effect (no actions "
+    "needed); auto: labelled where a line names its action.",
+)
+@click.option("--report", metavar="REPORT.json", help="Write per-operator statistics here.")
+@click.option(
+    "--negative-preconditions", is_flag=True, help="Also learn atoms false in every pre-state."
+)
+@click.option("--domain-name", default="learned", show_default=True, help="The domain's name.")
+def main(
+    transitions: str,
+    output: str | None,
+    mode: str,
+    report: str | None,
+    negative_preconditions: bool,
+    domain_name: str,
+) -> None:
+    """Learn a lifted PDDL domain from TRANSITIONS.jsonl ('-' reads standard input)."""
+    config = LearnerConfig(mode, negative_preconditions, domain_name)  # type: ignore[arg-type]
+    with reporting_errors():
+        learner = OperatorLearner(config)
+        path = "<stdin>" if transitions == "-" else transitions
+        with open_input(transitions) as stream:
+            count = 0
+            for record in iter_records(_lines(stream), path):
+                count += 1
+                try:
+                    learner.declare_objects(record.objects)
+                    learner.add(record.transition)
+                except InputError as e:
+                    raise e.located(path, record.line) from None
+        if count == 0:
+            raise InputError("the file holds no transitions (one JSON object per line)", path, 1)
+        names = NameMap()
+        text = domain_to_text(learner.domain(), names)
+        summary = learner.report().to_json()
+        summary["renamed"] = names.renamed()
+        if report is not None:
+            write_text_atomic(report, json.dumps(summary, indent=2) + "\n")
+        if output is None:
+            click.echo(text, nl=False)
+        else:
+            write_text_atomic(output, text)
+            ops = len(summary["operators"])
+            click.echo(f"{output}: {ops} operator(s) from {count} transition(s)", err=True)
+
+
+def _lines(stream: IO[str]) -> Iterator[str]:
+    """Yield the lines of ``stream``, with a progress bar on a terminal for large files."""
+    try:
+        size = os.fstat(stream.fileno()).st_size
+    except (OSError, ValueError, AttributeError):
+        size = 0
+    if not sys.stderr.isatty() or size < _PROGRESS_MIN_BYTES:
+        yield from stream
+        return
+    with click.progressbar(length=size, label="learning", file=sys.stderr) as bar:
+        for line in stream:
+            yield line
+            bar.update(len(line))

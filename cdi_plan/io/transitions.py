@@ -1,0 +1,205 @@
+"""The transitions JSONL format (see ``docs/transitions.md``): reading and writing.
+
+One JSON object per line with ``state`` and ``next_state`` (required) and ``action``,
+``objects``, ``cost``, ``episode``, ``success`` (optional). Errors name the file and line.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import IO, Any
+
+from cdi_plan.exceptions import InputError
+from cdi_plan.model import Atom, FluentMap, Number, State, Transition, parse_atom
+
+__all__ = ["Record", "iter_records", "transition_to_json"]
+
+KEYS = ("state", "next_state", "action", "objects", "cost", "episode", "success")
+_STATE_CACHE_LIMIT = 500_000
+
+
+@dataclass(frozen=True, slots=True)
+class Record:
+    """One line of a transitions file.
+
+    :ivar line: the 1-based line number.
+    :ivar transition: the transition it holds.
+    :ivar objects: the object types it declares (empty when none).
+    """
+
+    line: int
+    transition: Transition
+    objects: Mapping[str, str]
+
+
+def _reject_constant(name: str) -> Any:
+    raise InputError(f"{name} is not a number cdi accepts: use finite numbers")
+
+
+class _Parser:
+    """Parse lines, interning states so that equal states share one object."""
+
+    def __init__(self) -> None:
+        self._states: dict[tuple[frozenset[Atom], FluentMap], State] = {}
+        self._decoder = json.JSONDecoder(parse_float=Fraction, parse_constant=_reject_constant)
+
+    def line(self, text: str) -> tuple[Transition, Mapping[str, str]]:
+        try:
+            data = self._decoder.decode(text)
+        except json.JSONDecodeError as e:
+            raise InputError(f"not valid JSON: {e.msg}", column=e.colno) from None
+        if not isinstance(data, dict):
+            raise InputError("each line must be a JSON object with 'state' and 'next_state'")
+        unknown = sorted(set(data) - set(KEYS))
+        if unknown:
+            raise InputError(
+                f"unknown key {unknown[0]!r}: the keys are {', '.join(repr(k) for k in KEYS)}"
+            )
+        for key in ("state", "next_state"):
+            if key not in data:
+                raise InputError(f"{key!r} is missing")
+        transition = Transition(
+            self.state(data["state"], "state"),
+            self.state(data["next_state"], "next_state"),
+            _action(data.get("action")),
+            _cost(data.get("cost")),
+            _episode(data.get("episode")),
+            _success(data.get("success", True)),
+        )
+        return transition, _objects(data.get("objects"))
+
+    def state(self, value: object, key: str) -> State:
+        facts: list[Atom] = []
+        fluents: dict[Atom, Number] = {}
+        if isinstance(value, list):
+            for item in value:
+                if not isinstance(item, str):
+                    raise InputError(f"{key!r}: a list state holds atom strings, not {item!r}")
+                facts.append(_atom(item, key))
+        elif isinstance(value, dict):
+            for text, v in value.items():
+                atom = _atom(text, key)
+                if v is True:
+                    facts.append(atom)
+                elif v is False or v is None:
+                    continue
+                elif isinstance(v, int | Fraction):
+                    fluents[atom] = v
+                else:
+                    raise InputError(
+                        f"{key!r}: the value of {text!r} must be true, false or a number, "
+                        f"not {json.dumps(v)}"
+                    )
+        else:
+            raise InputError(f"{key!r} must be an object mapping atoms to values, or a list")
+        fmap = FluentMap(fluents)
+        cache_key = (frozenset(facts), fmap)
+        state = self._states.get(cache_key)
+        if state is None:
+            state = State(*cache_key)
+            if len(self._states) < _STATE_CACHE_LIMIT:
+                self._states[cache_key] = state
+        return state
+
+
+def _atom(text: str, key: str) -> Atom:
+    try:
+        return parse_atom(text)
+    except InputError as e:
+        raise InputError(f"{key!r}: {e.message}") from None
+
+
+def _action(value: object) -> Atom | None:
+    if value is None:
+        return None
+    if not isinstance(value, str):
+        raise InputError("'action' must be a string such as \"(pick can table)\"")
+    return _atom(value, "action")
+
+
+def _cost(value: object) -> Number | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | Fraction) or value <= 0:
+        raise InputError(f"'cost' must be a number > 0, not {json.dumps(_plain(value))}")
+    return value
+
+
+def _episode(value: object) -> str | None:
+    if value is None or isinstance(value, str):
+        return value
+    if isinstance(value, int) and not isinstance(value, bool):
+        return str(value)
+    raise InputError("'episode' must be a string or an integer")
+
+
+def _success(value: object) -> bool:
+    if not isinstance(value, bool):
+        raise InputError("'success' must be true or false")
+    return value
+
+
+def _objects(value: object) -> Mapping[str, str]:
+    if value is None:
+        return {}
+    if not isinstance(value, dict) or not all(
+        isinstance(k, str) and isinstance(v, str) for k, v in value.items()
+    ):
+        raise InputError("'objects' must map object names to type names, e.g. {\"can\": \"item\"}")
+    return value
+
+
+def _plain(value: object) -> object:
+    return float(value) if isinstance(value, Fraction) else value
+
+
+def iter_records(stream: IO[str] | Iterable[str], path: str = "<input>") -> Iterator[Record]:
+    """Yield the records of a transitions JSONL stream; blank lines are skipped.
+
+    :raises InputError: a line is malformed (the error names ``path`` and the line).
+    """
+    parser = _Parser()
+    for number, text in enumerate(stream, 1):
+        if not text.strip():
+            continue
+        try:
+            transition, objects = parser.line(text)
+        except InputError as e:
+            raise e.located(path, number) from None
+        yield Record(number, transition, objects)
+
+
+def _json_number(value: Number) -> int | float:
+    frac = Fraction(value)
+    if frac.denominator == 1:
+        return frac.numerator
+    as_float = float(frac)
+    if not math.isfinite(as_float):
+        raise ValueError(f"{value} cannot be written as JSON")
+    return as_float
+
+
+def _state_json(state: State) -> dict[str, bool | int | float]:
+    out: dict[str, bool | int | float] = {str(a): True for a in sorted(state.facts)}
+    out.update({str(f): _json_number(v) for f, v in sorted(state.fluents.items())})
+    return out
+
+
+def transition_to_json(t: Transition, objects: Mapping[str, str] | None = None) -> str:
+    """Return the JSONL line (without newline) of ``t``; optional keys only when set."""
+    data: dict[str, Any] = {"state": _state_json(t.state), "next_state": _state_json(t.next_state)}
+    if t.action is not None:
+        data["action"] = str(t.action)
+    if objects:
+        data["objects"] = dict(sorted(objects.items()))
+    if t.cost is not None:
+        data["cost"] = _json_number(t.cost)
+    if t.episode is not None:
+        data["episode"] = t.episode
+    if not t.success:
+        data["success"] = False
+    return json.dumps(data, separators=(",", ":"))

@@ -1,0 +1,206 @@
+"""Per-operator accumulators: what the data says about one operator so far.
+
+Each accumulator keeps the intersections that define a safe (SAM-style) operator:
+
+- preconditions: lifted atoms true in every pre-state (optionally, negative ones: false in
+  every pre-state);
+- add effects: lifted atoms that explained an observed addition and were true in every
+  post-state;
+- delete effects: lifted atoms that explained an observed deletion and were false in every
+  post-state.
+
+After the first observation, a new observation only filters the current candidates, so the
+cost of adding a transition does not grow with the number already seen. The distinct
+observations are kept (not every transition), to check a newly explained lifting against the
+past and to recompute when a new constant appears.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+from cdi_plan.learn.lifting import Lifter, variable
+from cdi_plan.model import Atom, Number, State
+
+__all__ = ["Accumulator", "Observation"]
+
+Observation = tuple[tuple[str, ...], State, State]
+"""``(objects bound to the parameters, pre-state, post-state)``."""
+
+
+@dataclass(slots=True)
+class _Costs:
+    """Running cost statistics."""
+
+    count: int = 0
+    minimum: Number | None = None
+    total: Number = 0
+
+    def add(self, cost: Number | None) -> None:
+        if cost is None:
+            return
+        self.count += 1
+        self.total += cost
+        if self.minimum is None or cost < self.minimum:
+            self.minimum = cost
+
+
+@dataclass(slots=True)
+class Accumulator:
+    """Everything learned about one operator.
+
+    :ivar name: the operator (or action) name.
+    :ivar arity: the number of parameters.
+    :ivar predicates: arity of every predicate seen so far (shared with the learner), for
+        negative candidates.
+    :ivar negative: whether to learn negative preconditions.
+    :ivar all_constants: treat every object as a constant (grounded operators).
+    :ivar constants: non-parameter objects allowed in lifted atoms.
+    """
+
+    name: str
+    arity: int
+    predicates: dict[str, int] = field(default_factory=dict)
+    negative: bool = False
+    all_constants: bool = False
+    constants: set[str] = field(default_factory=set)
+    support: int = 0
+    costs: _Costs = field(default_factory=_Costs)
+    observations: set[Observation] = field(default_factory=set)
+    param_objects: list[set[str]] = field(default_factory=list)
+    pre: set[Atom] | None = None
+    neg_pre: set[Atom] | None = None
+    post: set[Atom] | None = None
+    add_explained: set[Atom] = field(default_factory=set)
+    del_explained: set[Atom] = field(default_factory=set)
+    del_banned: set[Atom] = field(default_factory=set)
+
+    def __post_init__(self) -> None:
+        if not self.param_objects:
+            self.param_objects = [set() for _ in range(self.arity)]
+
+    @property
+    def variables(self) -> tuple[str, ...]:
+        """Return the internal parameter variables."""
+        return tuple(variable(i) for i in range(self.arity))
+
+    def lifter(self, args: tuple[str, ...], state: State | None = None) -> Lifter:
+        """Return the lifter of one grounding."""
+        constants: set[str] = set(self.constants)
+        if self.all_constants and state is not None:
+            constants |= state.objects()
+        return Lifter(args, constants)
+
+    def observe(
+        self, args: tuple[str, ...], s: State, s2: State, cost: Number | None
+    ) -> None:
+        """Add one successful transition of this operator."""
+        self.support += 1
+        self.costs.add(cost)
+        obs = (args, s, s2)
+        if obs in self.observations:
+            return
+        self.observations.add(obs)
+        for objs, arg in zip(self.param_objects, args, strict=True):
+            objs.add(arg)
+        lifter = self.lifter(args, s)
+        missing = {
+            o for a in s2.facts ^ s.facts for o in a.args if o not in args
+        } - self.constants
+        if missing and not self.all_constants:
+            self.constants |= missing
+            self._recompute()
+            return
+        self._filter(lifter, s, s2)
+        self._explain(lifter, s, s2)
+
+    def _filter(self, lifter: Lifter, s: State, s2: State) -> None:
+        if self.pre is None or self.all_constants:
+            self.pre = self._intersect(self.pre, lifter.lift_all(s.facts))
+            self.post = self._intersect(self.post, lifter.lift_all(s2.facts))
+        else:
+            self.pre = {a for a in self.pre if lifter.ground(a) in s.facts}
+            assert self.post is not None
+            self.post = {a for a in self.post if lifter.ground(a) in s2.facts}
+        if self.negative:
+            self._filter_negative(lifter, s)
+
+    @staticmethod
+    def _intersect(old: set[Atom] | None, new: set[Atom]) -> set[Atom]:
+        return new if old is None else old & new
+
+    def _filter_negative(self, lifter: Lifter, s: State) -> None:
+        if self.neg_pre is None:
+            self.neg_pre = {
+                a for a in self.all_liftings(lifter, self.predicates) if lifter.ground(a) not in s.facts
+            }
+            return
+        self.neg_pre = {a for a in self.neg_pre if lifter.ground(a) not in s.facts}
+
+    def all_liftings(self, lifter: Lifter, predicates: dict[str, int]) -> set[Atom]:
+        """Return every lifted atom of ``predicates`` over the parameters and constants."""
+        terms = [*self.variables, *sorted(lifter.constants)]
+        return {
+            Atom(name, args)
+            for name, arity in predicates.items()
+            for args in itertools.product(terms, repeat=arity)
+        }
+
+    def seed_negative(self, predicates: dict[str, int]) -> None:
+        """Add the liftings of predicates never seen true before as negative candidates."""
+        if self.negative and self.neg_pre is not None:
+            self.neg_pre |= self.all_liftings(Lifter((), self.constants), predicates)
+
+    def _explain(self, lifter: Lifter, s: State, s2: State) -> None:
+        self.add_explained |= lifter.lift_all(s2.facts - s.facts)
+        for d in self.del_explained:
+            if lifter.ground(d) in s2.facts:
+                self.del_banned.add(d)
+        fresh = lifter.lift_all(s.facts - s2.facts) - self.del_explained
+        for d in fresh:
+            self.del_explained.add(d)
+            for args, _, post in self.observations:
+                if self.lifter(args, post).ground(d) in post.facts:
+                    self.del_banned.add(d)
+                    break
+
+    def _recompute(self) -> None:
+        """Recompute every intersection from the kept observations (a constant appeared)."""
+        self.pre = self.post = self.neg_pre = None
+        self.add_explained, self.del_explained, self.del_banned = set(), set(), set()
+        for args, s, s2 in self.observations:
+            lifter = self.lifter(args, s)
+            self._filter(lifter, s, s2)
+            self._explain(lifter, s, s2)
+
+    # -- results ----------------------------------------------------------------------------
+
+    def precondition(self) -> frozenset[Atom]:
+        """Return the positive preconditions."""
+        return frozenset(self.pre or ())
+
+    def negative_precondition(self) -> frozenset[Atom]:
+        """Return the negative preconditions (empty unless learned)."""
+        return frozenset(self.neg_pre or ())
+
+    def add(self) -> frozenset[Atom]:
+        """Return the add effects."""
+        return frozenset(self.add_explained & (self.post or set()))
+
+    def delete(self) -> frozenset[Atom]:
+        """Return the delete effects."""
+        return frozenset(self.del_explained - self.del_banned)
+
+    def unexplained(self) -> list[str]:
+        """Describe the observations the learned effects do not reproduce (non-STRIPS data)."""
+        add, delete, out = self.add(), self.delete(), []
+        for args, s, s2 in sorted(self.observations, key=lambda o: o[0]):
+            lifter = self.lifter(args, s)
+            predicted = (s.facts - {lifter.ground(d) for d in delete}) | {
+                lifter.ground(a) for a in add
+            }
+            if predicted != s2.facts:
+                diff = sorted(map(str, predicted ^ s2.facts))
+                out.append(f"{self.name}{list(args)}: mispredicts {' '.join(diff[:4])}")
+        return out

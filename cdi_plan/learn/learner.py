@@ -1,0 +1,285 @@
+"""The incremental lifted operator learner (pure: no I/O).
+
+Two modes, chosen per transition (``auto``: labelled when the transition names its action):
+
+- **labelled** (SAM-style safe lifting): one operator per action name, parameters from the
+  action's arguments;
+- **effects** (the CDI setting, unlabelled ``(s, s')`` pairs): one operator per distinct lifted
+  effect; operators with identical effects are merged (preconditions intersected, lowest cost
+  kept).
+
+Failed executions (``success=False``) rule out their grounding in the lifted operator; a later
+success of that grounding adds a grounded operator with the preconditions experienced.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from typing import Literal
+
+from cdi_plan.domain import OBJECT, Domain, Operator
+from cdi_plan.exceptions import InputError
+from cdi_plan.learn.accumulators import Accumulator
+from cdi_plan.learn.constraints import constrain
+from cdi_plan.learn.lifting import CanonicalEffect, canonical_effect
+from cdi_plan.learn.naming import effect_names, readable_variables
+from cdi_plan.learn.report import LearningReport, OperatorReport
+from cdi_plan.learn.vocabulary import Vocabulary
+from cdi_plan.model import Atom, Transition
+
+__all__ = ["LearnerConfig", "Mode", "OperatorLearner"]
+
+Mode = Literal["auto", "labelled", "effects"]
+_CACHE_LIMIT = 100_000
+
+
+@dataclass(frozen=True, slots=True)
+class LearnerConfig:
+    """Options of :class:`OperatorLearner`."""
+
+    mode: Mode = "auto"
+    """``labelled`` needs an action on every transition, ``effects`` ignores actions, ``auto``
+    picks per transition."""
+    negative_preconditions: bool = False
+    """Learn negative preconditions (atoms false in every pre-state)."""
+    domain_name: str = "learned"
+    """The name of the learned domain."""
+
+
+class OperatorLearner:
+    """Learn a lifted STRIPS domain from transitions added one at a time."""
+
+    def __init__(self, config: LearnerConfig | None = None) -> None:
+        self.config = config or LearnerConfig()
+        self.vocabulary = Vocabulary()
+        self._arities: dict[str, int] = {}  # predicate -> arity, shared with accumulators
+        self._action_arities: dict[str, int] = {}
+        self._labelled: dict[str, Accumulator] = {}
+        self._effects: dict[CanonicalEffect, Accumulator] = {}
+        self._grounded: dict[Atom, Accumulator] = {}
+        self._failures: dict[Atom, int] = {}
+        self._effect_cache: dict[tuple[frozenset[Atom], frozenset[Atom]], tuple] = {}
+        self.transitions = 0
+        self.failed = 0
+        self.unchanged = 0
+
+    # -- input ------------------------------------------------------------------------------
+
+    def declare_objects(self, objects: Mapping[str, str]) -> None:
+        """Record object types (``{"can": "object", "table": "location"}``)."""
+        self.vocabulary.declare_objects(objects)
+
+    def add_all(self, transitions: Iterable[Transition]) -> None:
+        """Add several transitions."""
+        for t in transitions:
+            self.add(t)
+
+    def add(self, t: Transition) -> None:
+        """Add one transition.
+
+        :raises InputError: it conflicts with earlier data or lacks what the mode needs.
+        """
+        self._observe_states(t)
+        self.transitions += 1
+        if not t.success:
+            self._add_failure(t)
+            return
+        labelled = self.config.mode == "labelled" or (
+            self.config.mode == "auto" and t.action is not None
+        )
+        if labelled:
+            self._add_labelled(t)
+        else:
+            self._add_effects(t)
+
+    def _observe_states(self, t: Transition) -> None:
+        before = len(self._arities)
+        for s in (t.state, t.next_state):
+            self.vocabulary.observe(s)
+            for atom in s.facts:
+                if atom.name not in self._arities:
+                    self._arities[atom.name] = atom.arity
+        if len(self._arities) != before and self.config.negative_preconditions:
+            fresh = dict(list(self._arities.items())[before:])
+            for acc in self._accumulators():
+                acc.seed_negative(fresh)
+
+    def _add_failure(self, t: Transition) -> None:
+        if t.action is None:
+            raise InputError("a failed transition ('success': false) needs its 'action'")
+        self.failed += 1
+        self._check_arity(t.action)
+        self._failures[t.action] = self._failures.get(t.action, 0) + 1
+        grounded = self._grounded.get(t.action)
+        if grounded is not None and grounded.precondition() <= t.state.facts:
+            del self._grounded[t.action]  # its experienced preconditions were not enough
+
+    def _check_arity(self, action: Atom) -> None:
+        arity = self._action_arities.setdefault(action.name, action.arity)
+        if arity != action.arity:
+            raise InputError(
+                f"action {action} has {action.arity} argument(s) but {action.name!r} had "
+                f"{arity} earlier"
+            )
+
+    def _add_labelled(self, t: Transition) -> None:
+        action = t.action
+        if action is None:
+            raise InputError("'action' is missing: labelled mode needs it on every transition")
+        self._check_arity(action)
+        acc = self._labelled.get(action.name)
+        if acc is None:
+            acc = self._new(action.name, action.arity)
+            self._labelled[action.name] = acc
+        acc.observe(action.args, t.state, t.next_state, t.cost)
+        if action in self._failures and action.args:
+            grounded = self._grounded.get(action)
+            if grounded is None:
+                grounded = self._new(action.name, 0, all_constants=True)
+                self._grounded[action] = grounded
+            grounded.observe((), t.state, t.next_state, t.cost)
+
+    def _add_effects(self, t: Transition) -> None:
+        added, deleted = t.added, t.deleted
+        if not added and not deleted:
+            self.unchanged += 1
+            return
+        key = (added, deleted)
+        cached = self._effect_cache.get(key)
+        if cached is None:
+            cached = canonical_effect(added, deleted, self.vocabulary.object_types)
+            if len(self._effect_cache) < _CACHE_LIMIT:
+                self._effect_cache[key] = cached
+        effect, order = cached
+        acc = self._effects.get(effect)
+        if acc is None:
+            acc = self._new("", len(order))
+            self._effects[effect] = acc
+        acc.observe(order, t.state, t.next_state, t.cost)
+
+    def _new(self, name: str, arity: int, all_constants: bool = False) -> Accumulator:
+        return Accumulator(
+            name,
+            arity,
+            predicates=self._arities,
+            negative=self.config.negative_preconditions and not all_constants,
+            all_constants=all_constants,
+        )
+
+    def _accumulators(self) -> list[Accumulator]:
+        return [*self._labelled.values(), *self._effects.values(), *self._grounded.values()]
+
+    # -- output -----------------------------------------------------------------------------
+
+    def domain(self) -> Domain:
+        """Return the domain learned so far."""
+        ops = self._operators()
+        domain = Domain(
+            self.config.domain_name,
+            predicates=self.vocabulary.predicates(),
+            functions=self.vocabulary.functions(),
+            operators=tuple(op for op, _ in ops),
+        )
+        for action in sorted(self._failures):
+            if action.args and action.name in self._labelled:
+                domain = constrain(domain, action, self.vocabulary.object_types)
+        constants = dict(domain.constants)
+        for op in domain.operators:
+            for c in op.constants():
+                constants.setdefault(c, self.vocabulary.type_of(c))
+        types = tuple((t, OBJECT) for t in sorted(self.vocabulary.types()))
+        return Domain(
+            domain.name,
+            types,
+            domain.predicates,
+            domain.functions,
+            tuple(sorted(constants.items())),
+            domain.operators,
+        )
+
+    def _operators(self) -> list[tuple[Operator, Accumulator]]:
+        named: list[tuple[str, Accumulator]] = [
+            (name, acc) for name, acc in sorted(self._labelled.items())
+        ]
+        named += [
+            ("_".join((a.name, *a.args)), acc) for a, acc in sorted(self._grounded.items())
+        ]
+        effects = sorted(self._effects.items(), key=lambda kv: _effect_sort_key(kv[0]))
+        for name, (_, acc) in zip(effect_names([e for e, _ in effects]), effects, strict=True):
+            named.append((name, acc))
+        return [(self._operator(name, acc), acc) for name, acc in named]
+
+    def _operator(self, name: str, acc: Accumulator) -> Operator:
+        types = [self.vocabulary.join(objs) for objs in acc.param_objects]
+        rename = readable_variables(types)
+        params = tuple((rename[f"?{i}"], t) for i, t in enumerate(types))
+        pre = {_rename(a, rename) for a in acc.precondition()}
+        neg = {_rename(a, rename) for a in acc.negative_precondition() if self._typed(a, types)}
+        return Operator(
+            name,
+            params,
+            frozenset(pre),
+            frozenset(neg),
+            frozenset(_rename(a, rename) for a in acc.add()),
+            frozenset(_rename(a, rename) for a in acc.delete()),
+            acc.costs.minimum,
+        )
+
+    def _typed(self, atom: Atom, param_types: list[str]) -> bool:
+        """Return whether a lifted atom respects the predicate's argument types."""
+        sig = {s.name: s.types for s in self.vocabulary.predicates()}.get(atom.name)
+        if sig is None:
+            return False
+        for term, expected in zip(atom.args, sig, strict=True):
+            actual = (
+                param_types[int(term[1:])] if term.startswith("?") else self.vocabulary.type_of(term)
+            )
+            if expected not in (OBJECT, actual):
+                return False
+        return True
+
+    def report(self) -> LearningReport:
+        """Return per-operator statistics and the data the model does not reproduce."""
+        ops = []
+        for op, acc in self._operators():
+            failed = sorted(
+                " ".join(a.args) for a in self._failures if a.name == op.name and a.args
+            )
+            ops.append(
+                OperatorReport(
+                    name=op.name,
+                    source=_source(acc, self._labelled),
+                    support=acc.support,
+                    distinct=len(acc.observations),
+                    cost=acc.costs.minimum,
+                    mean_cost=acc.costs.total / acc.costs.count if acc.costs.count else None,
+                    excluded=tuple(failed),
+                    unexplained=tuple(acc.unexplained()[:10]),
+                )
+            )
+        pending = sorted(
+            {str(a) for a in self._failures if a.name not in self._labelled or not a.args}
+        )
+        return LearningReport(
+            transitions=self.transitions,
+            failed=self.failed,
+            unchanged=self.unchanged,
+            operators=tuple(ops),
+            unattributed_failures=tuple(pending),
+        )
+
+
+def _source(acc: Accumulator, labelled: dict[str, Accumulator]) -> str:
+    if acc.all_constants:
+        return "grounded"
+    return "labelled" if any(acc is a for a in labelled.values()) else "effects"
+
+
+def _rename(atom: Atom, mapping: dict[str, str]) -> Atom:
+    return Atom(atom.name, tuple(mapping.get(t, t) for t in atom.args))
+
+
+def _effect_sort_key(effect: CanonicalEffect) -> tuple[list[str], list[str], tuple[str, ...]]:
+    types, add, delete = effect
+    return sorted(map(str, add)), sorted(map(str, delete)), types

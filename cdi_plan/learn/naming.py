@@ -1,0 +1,52 @@
+"""Readable, stable names for learned operators and their parameters."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from cdi_plan.domain import OBJECT
+from cdi_plan.learn.lifting import CanonicalEffect
+
+__all__ = ["effect_name", "effect_names", "readable_variables"]
+
+
+def readable_variables(types: Sequence[str]) -> dict[str, str]:
+    """Map internal variables ``?0, ?1, ...`` to names derived from their types.
+
+    A type used once gives ``?block``; used several times ``?block1, ?block2``; the root type
+    gives ``?o``.
+    """
+    stems = ["o" if t == OBJECT else t for t in types]
+    counts = {s: stems.count(s) for s in stems}
+    seen: dict[str, int] = {}
+    out: dict[str, str] = {}
+    for i, stem in enumerate(stems):
+        if counts[stem] == 1:
+            out[f"?{i}"] = f"?{stem}"
+        else:
+            seen[stem] = seen.get(stem, 0) + 1
+            out[f"?{i}"] = f"?{stem}{seen[stem]}"
+    return out
+
+
+def effect_name(effect: CanonicalEffect) -> str:
+    """Name an operator after its effect: added predicates, then ``not-`` deleted ones.
+
+    ``add (holding ?b), del (clear ?b) (ontable ?b)`` gives ``holding-not-clear-ontable``.
+    """
+    _, add, delete = effect
+    adds = sorted({a.name for a in add})
+    dels = sorted({a.name for a in delete})
+    parts = [*adds, *(["not", *dels] if dels else [])]
+    return "-".join(parts) or "noop"
+
+
+def effect_names(effects: Sequence[CanonicalEffect]) -> list[str]:
+    """Name each effect; effects that share a name get suffixes ``-2``, ``-3`` in order."""
+    names = [effect_name(e) for e in effects]
+    counts: dict[str, int] = {}
+    out = []
+    for name in names:
+        counts[name] = counts.get(name, 0) + 1
+        out.append(name if names.count(name) == 1 else f"{name}-{counts[name]}")
+    return out

@@ -1,0 +1,109 @@
+"""The symbols seen so far: object types, predicate and function signatures.
+
+The vocabulary checks that every new atom agrees with what came before (same arity, boolean or
+numeric but not both, one type per object) and infers argument types: a position that has only
+held objects of one type gets that type, otherwise ``object``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+
+from cdi_plan.domain import OBJECT, Signature
+from cdi_plan.exceptions import InputError
+from cdi_plan.model import Atom, State
+
+__all__ = ["Vocabulary"]
+
+
+class Vocabulary:
+    """Object types and symbol signatures, grown one state at a time.
+
+    Argument types are computed when asked for, from the objects seen at each position, so an
+    object may be typed by a later ``"objects"`` line.
+    """
+
+    def __init__(self) -> None:
+        self.object_types: dict[str, str] = {}
+        # kind -> symbol -> one set of objects per argument position
+        self._positions: dict[str, dict[str, list[set[str]]]] = {"predicate": {}, "function": {}}
+        self._seen_states: set[State] = set()
+
+    def declare_objects(self, objects: Mapping[str, str]) -> None:
+        """Record object types (the most specific type of each object).
+
+        :raises InputError: an object already has another type.
+        """
+        for obj, typ in objects.items():
+            old = self.object_types.get(obj)
+            if old is not None and old != typ:
+                raise InputError(
+                    f"object {obj!r} is declared of type {typ!r} but earlier of type {old!r}"
+                )
+            self.object_types[obj] = typ
+
+    def type_of(self, obj: str) -> str:
+        """Return the declared type of ``obj`` (``object`` when undeclared)."""
+        return self.object_types.get(obj, OBJECT)
+
+    def observe(self, state: State) -> None:
+        """Check and record the atoms of ``state``.
+
+        :raises InputError: an atom conflicts with an earlier one.
+        """
+        if state in self._seen_states:
+            return
+        for atom in state.facts:
+            self._record("predicate", atom)
+        for fluent in state.fluents:
+            self._record("function", fluent)
+        if len(self._seen_states) < 200_000:
+            self._seen_states.add(state)
+
+    def _record(self, kind: str, atom: Atom) -> None:
+        other = "function" if kind == "predicate" else "predicate"
+        if atom.name in self._positions[other]:
+            raise InputError(
+                f"{atom} is {'boolean' if kind == 'predicate' else 'numeric'} here but "
+                f"{'numeric' if kind == 'predicate' else 'boolean'} earlier: "
+                "give each symbol one kind of value"
+            )
+        positions = self._positions[kind].get(atom.name)
+        if positions is None:
+            self._positions[kind][atom.name] = [{a} for a in atom.args]
+            return
+        if len(positions) != atom.arity:
+            raise InputError(
+                f"{atom} has {atom.arity} argument(s) but {atom.name!r} had "
+                f"{len(positions)} earlier"
+            )
+        for objects, arg in zip(positions, atom.args, strict=True):
+            objects.add(arg)
+
+    def predicates(self) -> tuple[Signature, ...]:
+        """Return the predicate signatures, sorted by name."""
+        return self._signatures("predicate")
+
+    def functions(self) -> tuple[Signature, ...]:
+        """Return the numeric function signatures, sorted by name."""
+        return self._signatures("function")
+
+    def is_predicate(self, name: str) -> bool:
+        """Return whether ``name`` is a known predicate."""
+        return name in self._positions["predicate"]
+
+    def _signatures(self, kind: str) -> tuple[Signature, ...]:
+        return tuple(
+            Signature(name, tuple(self.join(objects) for objects in positions))
+            for name, positions in sorted(self._positions[kind].items())
+        )
+
+    def join(self, objects: Iterable[str]) -> str:
+        """Return the one type shared by ``objects``, or ``object`` when they differ."""
+        distinct = {self.type_of(o) for o in objects}
+        return distinct.pop() if len(distinct) == 1 else OBJECT
+
+    def types(self) -> frozenset[str]:
+        """Return every declared object type."""
+        return frozenset(self.object_types.values()) - {OBJECT}
+

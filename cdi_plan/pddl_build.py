@@ -1,0 +1,224 @@
+"""Build `pddl` library objects from :class:`~cdi_plan.domain.Domain` values, and back.
+
+This is the only module that constructs objects of the ``pddl`` package. Printing is canonical:
+the same domain always gives the same text, and names are sanitised into valid PDDL identifiers
+(``[a-z][-_a-z0-9]*``, lower case since PDDL is case-insensitive; clashes get a numeric suffix).
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterable
+from fractions import Fraction
+
+from pddl.action import Action
+from pddl.core import Domain as PddlDomain
+from pddl.logic import Constant, Predicate, Variable
+from pddl.logic.base import And, Formula, Not
+from pddl.logic.functions import Increase, NumericFunction, NumericValue
+from pddl.logic.predicates import EqualTo
+from pddl.requirements import Requirements
+
+from cdi_plan.domain import OBJECT, Domain, Operator, Signature
+from cdi_plan.model import Atom, Number, is_variable
+
+__all__ = ["NameMap", "domain_to_pddl", "domain_to_text", "format_number"]
+
+_VALID = re.compile(r"^[a-z][-_a-z0-9]*$")
+_RESERVED = frozenset(
+    {"and", "or", "not", "imply", "forall", "exists", "when", "either", "define", "domain",
+     "problem", "increase", "decrease", "assign", "scale-up", "scale-down", "total-cost",
+     "number", "object"}
+)
+TOTAL_COST = "total-cost"
+
+
+class NameMap:
+    """An injective map from arbitrary names to valid PDDL identifiers.
+
+    Each kind of name (``type``, ``predicate``, ``object``, ...) has its own namespace, except that
+    ``object`` and ``type`` stay as they are when they are the root type.
+    """
+
+    def __init__(self) -> None:
+        self._maps: dict[str, dict[str, str]] = {}
+        self._used: dict[str, set[str]] = {}
+
+    def __call__(self, kind: str, name: str) -> str:
+        """Return the identifier of ``name`` in namespace ``kind``."""
+        table = self._maps.setdefault(kind, {})
+        if name in table:
+            return table[name]
+        used = self._used.setdefault(kind, set())
+        if kind == "type" and name == OBJECT:
+            table[name] = OBJECT
+            used.add(OBJECT)
+            return OBJECT
+        base = _sanitise(name)
+        candidate, i = base, 1
+        while candidate in used or (candidate in _RESERVED and kind != "variable"):
+            i += 1
+            candidate = f"{base}-{i}" if candidate not in _RESERVED else f"{base}_"
+        table[name] = candidate
+        used.add(candidate)
+        return candidate
+
+    def renamed(self) -> dict[str, dict[str, str]]:
+        """Return, per namespace, the names that had to change."""
+        return {
+            kind: {k: v for k, v in table.items() if k != v}
+            for kind, table in self._maps.items()
+            if any(k != v for k, v in table.items())
+        }
+
+
+def _sanitise(name: str) -> str:
+    text = name.lower()
+    if _VALID.match(text):
+        return text
+    text = re.sub(r"[^-_a-z0-9]", "_", text)
+    if not text or not text[0].isalpha():
+        text = "n" + text
+    return text
+
+
+def format_number(value: Number) -> str:
+    """Print an exact number: integers plainly, others as a decimal with up to 6 places."""
+    frac = Fraction(value)
+    if frac.denominator == 1:
+        return str(frac.numerator)
+    text = f"{float(frac):.6f}".rstrip("0").rstrip(".")
+    return text if text not in ("-0", "") else "0"
+
+
+def _numeric_value(value: Number) -> NumericValue:
+    frac = Fraction(value)
+    return NumericValue(frac.numerator if frac.denominator == 1 else float(format_number(frac)))
+
+
+class _Builder:
+    """Translate one domain, sharing a :class:`NameMap` and the type of every constant."""
+
+    def __init__(self, domain: Domain, names: NameMap) -> None:
+        self.domain = domain
+        self.names = names
+        self.constant_types = dict(domain.constants)
+
+    def type_name(self, t: str) -> str:
+        return self.names("type", t)
+
+    def term(self, term: str, var_types: dict[str, str]) -> Variable | Constant:
+        if is_variable(term):
+            ident = self.names("variable", term[1:])
+            return Variable(ident, [self.type_name(var_types.get(term, OBJECT))])
+        ctype = self.constant_types.get(term, OBJECT)
+        return Constant(self.names("object", term), self.type_name(ctype))
+
+    def atom(self, atom: Atom, var_types: dict[str, str]) -> Predicate:
+        terms = [self.term(t, var_types) for t in atom.args]
+        return Predicate(self.names("predicate", atom.name), *terms)
+
+    def signature(self, sig: Signature, kind: str) -> Predicate | NumericFunction:
+        terms = [
+            Variable(f"x{i}" if t == OBJECT else f"{self.type_name(t)}{i}", [self.type_name(t)])
+            for i, t in enumerate(sig.types, 1)
+        ]
+        name = self.names(kind, sig.name)
+        return Predicate(name, *terms) if kind == "predicate" else NumericFunction(name, *terms)
+
+    def exclusion(self, op: Operator, grounding: tuple[str, ...], vt: dict[str, str]) -> Formula:
+        eqs = [
+            EqualTo(self.term(v, vt), self.term(c, vt))
+            for v, c in zip(op.variables, grounding, strict=True)
+        ]
+        return Not(eqs[0] if len(eqs) == 1 else And(*eqs))
+
+    def action(self, op: Operator) -> Action:
+        vt = dict(op.parameters)
+        params = [self.term(v, vt) for v, _ in op.parameters]
+        pre: list[Formula] = [self.atom(a, vt) for a in sorted(op.precondition)]
+        pre += [Not(self.atom(a, vt)) for a in sorted(op.negative_precondition)]
+        pre += [self.exclusion(op, g, vt) for g in sorted(op.excluded) if g]
+        eff: list[Formula] = [self.atom(a, vt) for a in sorted(op.add)]
+        eff += [Not(self.atom(a, vt)) for a in sorted(op.delete - op.add)]
+        if self.domain.has_costs:
+            cost = op.cost if op.cost is not None else 1
+            eff.append(Increase(NumericFunction(TOTAL_COST), _numeric_value(cost)))
+        return Action(
+            self.names("action", op.name),
+            params,
+            precondition=And(*pre) if len(pre) != 1 else pre[0],
+            effect=And(*eff) if len(eff) != 1 else eff[0],
+        )
+
+
+def _requirements(domain: Domain) -> set[Requirements]:
+    reqs = {Requirements.STRIPS, Requirements.TYPING}
+    ops = domain.operators
+    if any(op.negative_precondition for op in ops):
+        reqs.add(Requirements.NEG_PRECONDITION)
+    if any(op.excluded for op in ops):
+        reqs |= {Requirements.EQUALITY, Requirements.NEG_PRECONDITION}
+    if domain.has_costs:
+        reqs.add(Requirements.ACTION_COSTS)
+    if domain.functions:
+        reqs.add(Requirements.NUMERIC_FLUENTS)
+    return reqs
+
+
+def domain_to_pddl(domain: Domain, names: NameMap | None = None) -> PddlDomain:
+    """Return the ``pddl`` library object of ``domain`` (names sanitised through ``names``)."""
+    names = names if names is not None else NameMap()
+    b = _Builder(domain, names)
+    used_types = _used_types(domain)
+    parents = dict(domain.types)
+    types = {
+        b.type_name(t): (b.type_name(parents[t]) if parents.get(t, OBJECT) != OBJECT else None)
+        for t in sorted(used_types | set(parents))
+        if t != OBJECT
+    }
+    functions: dict[NumericFunction, None] = {
+        b.signature(f, "function"): None for f in domain.functions if f.name != TOTAL_COST
+    }  # type: ignore[misc]
+    if domain.has_costs:
+        functions[NumericFunction(TOTAL_COST)] = None
+    actions = [b.action(op) for op in sorted(domain.operators, key=lambda o: o.name)]
+    return PddlDomain(
+        names("domain", domain.name),
+        requirements=_requirements(domain),
+        types=types,  # type: ignore[arg-type]
+        constants=[b.term(c, {}) for c, _ in sorted(domain.constants)],  # type: ignore[misc]
+        predicates=[b.signature(p, "predicate") for p in domain.predicates],  # type: ignore[misc]
+        functions=functions,  # type: ignore[arg-type]
+        actions=actions,
+    )
+
+
+def _used_types(domain: Domain) -> set[str]:
+    used: set[str] = set()
+    for sig in (*domain.predicates, *domain.functions):
+        used.update(sig.types)
+    for op in domain.operators:
+        used.update(t for _, t in op.parameters)
+    used.update(t for _, t in domain.constants)
+    for t, parent in domain.types:
+        used.update((t, parent))
+    used.discard(OBJECT)
+    return used
+
+
+def domain_to_text(domain: Domain, names: NameMap | None = None) -> str:
+    """Return the canonical PDDL text of ``domain``, ending with a newline."""
+    return tidy(str(domain_to_pddl(domain, names)))
+
+
+def tidy(text: str) -> str:
+    """Even out the spacing of the ``pddl`` formatter's output; end with a newline."""
+    text = re.sub(r"\)\s{2,}\(", ") (", text)
+    text = re.sub(r"^\s+\(:action", "    (:action", text, flags=re.M)
+    return "\n".join(line.rstrip() for line in text.splitlines()) + "\n"
+
+
+def atoms_text(atoms: Iterable[Atom]) -> list[str]:
+    """Return the PDDL strings of ``atoms``, sorted."""
+    return sorted(str(a) for a in atoms)
