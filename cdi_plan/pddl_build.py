@@ -214,7 +214,7 @@ def domain_to_text(domain: Domain, names: NameMap | None = None) -> str:
 
 def tidy(text: str) -> str:
     """Even out the spacing of the ``pddl`` formatter's output; end with a newline."""
-    text = re.sub(r"\)\s{2,}\(", ") (", text)
+    text = re.sub(r"\) {2,}\(", ") (", text)
     text = re.sub(r"^\s+\(:action", "    (:action", text, flags=re.M)
     return "\n".join(line.rstrip() for line in text.splitlines()) + "\n"
 
