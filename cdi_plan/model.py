@@ -15,14 +15,24 @@ from fractions import Fraction
 
 from cdi_plan.exceptions import InputError
 
-__all__ = ["Atom", "FluentMap", "Number", "State", "Transition", "is_variable", "parse_atom"]
+__all__ = [
+    "Atom",
+    "FluentMap",
+    "Number",
+    "State",
+    "Transition",
+    "is_variable",
+    "parse_atom",
+    "parse_lifted_atom",
+]
 
 Number = int | Fraction
 """An exact number: numeric fluent values and costs."""
 
 _NAME = r"[^\s(),?;\"']+"
-_PDDL_RE = re.compile(rf"^\(\s*({_NAME})((?:\s+{_NAME})*)\s*\)$")
-_FUNC_RE = re.compile(rf"^({_NAME})\s*\(\s*((?:{_NAME}\s*(?:,\s*{_NAME}\s*)*)?)\)$")
+_TERM = r"\??[^\s(),?;\"']+"
+_PDDL_RE = re.compile(rf"^\(\s*({_NAME})((?:\s+{_TERM})*)\s*\)$")
+_FUNC_RE = re.compile(rf"^({_NAME})\s*\(\s*((?:{_TERM}\s*(?:,\s*{_TERM}\s*)*)?)\)$")
 _BARE_RE = re.compile(rf"^({_NAME})$")
 
 
@@ -63,13 +73,21 @@ def parse_atom(text: str) -> Atom:
     atom = _ATOM_CACHE.get(text)
     if atom is not None:
         return atom
-    atom = _parse_atom_uncached(text.strip())
+    atom = parse_lifted_atom(text)
+    variables = [a for a in atom.args if is_variable(a)]
+    if variables:
+        raise InputError(f"{text!r} is not ground: {variables[0]!r} is a variable")
     if len(_ATOM_CACHE) < 1_000_000:
         _ATOM_CACHE[text] = atom
     return atom
 
 
-def _parse_atom_uncached(text: str) -> Atom:
+def parse_lifted_atom(text: str) -> Atom:
+    """Parse an atom whose arguments may be variables (``(at ?x table)``).
+
+    :raises InputError: the text is not an atom.
+    """
+    text = text.strip()
     m = _PDDL_RE.match(text)
     if m:
         return Atom(m.group(1), tuple(m.group(2).split()))
@@ -81,9 +99,7 @@ def _parse_atom_uncached(text: str) -> Atom:
     m = _BARE_RE.match(text)
     if m:
         return Atom(m.group(1))
-    raise InputError(
-        f"{text!r} is not an atom: write '(name arg ...)', 'name(arg,...)' or 'name'"
-    )
+    raise InputError(f"{text!r} is not an atom: write '(name arg ...)', 'name(arg,...)' or 'name'")
 
 
 class FluentMap(Mapping[Atom, Number]):

@@ -26,9 +26,27 @@ __all__ = ["NameMap", "domain_to_pddl", "domain_to_text", "format_number"]
 
 _VALID = re.compile(r"^[a-z][-_a-z0-9]*$")
 _RESERVED = frozenset(
-    {"and", "or", "not", "imply", "forall", "exists", "when", "either", "define", "domain",
-     "problem", "increase", "decrease", "assign", "scale-up", "scale-down", "total-cost",
-     "number", "object"}
+    {
+        "and",
+        "or",
+        "not",
+        "imply",
+        "forall",
+        "exists",
+        "when",
+        "either",
+        "define",
+        "domain",
+        "problem",
+        "increase",
+        "decrease",
+        "assign",
+        "scale-up",
+        "scale-down",
+        "total-cost",
+        "number",
+        "object",
+    }
 )
 TOTAL_COST = "total-cost"
 
@@ -179,17 +197,17 @@ def domain_to_pddl(domain: Domain, names: NameMap | None = None) -> PddlDomain:
     }
     functions: dict[NumericFunction, None] = {
         b.signature(f, "function"): None for f in domain.functions if f.name != TOTAL_COST
-    }  # type: ignore[misc]
+    }
     if domain.has_costs:
         functions[NumericFunction(TOTAL_COST)] = None
     actions = [b.action(op) for op in sorted(domain.operators, key=lambda o: o.name)]
     return PddlDomain(
         names("domain", domain.name),
         requirements=_requirements(domain),
-        types=types,  # type: ignore[arg-type]
-        constants=[b.term(c, {}) for c, _ in sorted(domain.constants)],  # type: ignore[misc]
-        predicates=[b.signature(p, "predicate") for p in domain.predicates],  # type: ignore[misc]
-        functions=functions,  # type: ignore[arg-type]
+        types=types,
+        constants=[b.term(c, {}) for c, _ in sorted(domain.constants)],
+        predicates=[b.signature(p, "predicate") for p in domain.predicates],
+        functions=functions,
         actions=actions,
     )
 

@@ -50,7 +50,7 @@ def open_input(path: str) -> Iterator[IO[str]]:
         yield click.get_text_stream("stdin")
         return
     try:
-        stream = open(path, encoding="utf-8")  # noqa: SIM115 - closed below
+        stream = open(path, encoding="utf-8")
     except OSError as e:
         raise InputError(f"cannot read the file: {e.strerror}", path) from None
     try:

@@ -7,7 +7,7 @@ One JSON object per line with ``state`` and ``next_state`` (required) and ``acti
 from __future__ import annotations
 
 import json
-import math
+import re
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from fractions import Fraction
@@ -49,7 +49,7 @@ class _Parser:
 
     def line(self, text: str) -> tuple[Transition, Mapping[str, str]]:
         try:
-            data = self._decoder.decode(text)
+            data = self._decoder.decode(text.rstrip())
         except json.JSONDecodeError as e:
             raise InputError(f"not valid JSON: {e.msg}", column=e.colno) from None
         if not isinstance(data, dict):
@@ -149,7 +149,7 @@ def _objects(value: object) -> Mapping[str, str]:
     if not isinstance(value, dict) or not all(
         isinstance(k, str) and isinstance(v, str) for k, v in value.items()
     ):
-        raise InputError("'objects' must map object names to type names, e.g. {\"can\": \"item\"}")
+        raise InputError('\'objects\' must map object names to type names, e.g. {"can": "item"}')
     return value
 
 
@@ -173,18 +173,39 @@ def iter_records(stream: IO[str] | Iterable[str], path: str = "<input>") -> Iter
         yield Record(number, transition, objects)
 
 
-def _json_number(value: Number) -> int | float:
+def _json_number(value: Number) -> int | float | str:
+    """Return an int, an exactly equal float, or the exact decimal text (marked for splicing)."""
     frac = Fraction(value)
     if frac.denominator == 1:
         return frac.numerator
     as_float = float(frac)
-    if not math.isfinite(as_float):
-        raise ValueError(f"{value} cannot be written as JSON")
-    return as_float
+    if Fraction(as_float) == frac:
+        return as_float
+    return _DECIMAL_MARK + _decimal_text(frac)
 
 
-def _state_json(state: State) -> dict[str, bool | int | float]:
-    out: dict[str, bool | int | float] = {str(a): True for a in sorted(state.facts)}
+_DECIMAL_MARK = "\u0000decimal:"
+_MARKED = re.compile(r'"\\u0000decimal:([-0-9.]+)"')
+
+
+def _decimal_text(frac: Fraction) -> str:
+    """Return the exact decimal expansion, or 17 significant digits if it does not terminate."""
+    den, twos, fives = frac.denominator, 0, 0
+    while den % 2 == 0:
+        den, twos = den // 2, twos + 1
+    while den % 5 == 0:
+        den, fives = den // 5, fives + 1
+    if den != 1:
+        return repr(float(frac))
+    places = max(twos, fives)
+    scaled = abs(frac.numerator) * 10**places // frac.denominator
+    digits = str(scaled).rjust(places + 1, "0")
+    sign = "-" if frac < 0 else ""
+    return f"{sign}{digits[:-places]}.{digits[-places:]}"
+
+
+def _state_json(state: State) -> dict[str, bool | int | float | str]:
+    out: dict[str, bool | int | float | str] = {str(a): True for a in sorted(state.facts)}
     out.update({str(f): _json_number(v) for f, v in sorted(state.fluents.items())})
     return out
 
@@ -202,4 +223,4 @@ def transition_to_json(t: Transition, objects: Mapping[str, str] | None = None) 
         data["episode"] = t.episode
     if not t.success:
         data["success"] = False
-    return json.dumps(data, separators=(",", ":"))
+    return _MARKED.sub(r"\1", json.dumps(data, separators=(",", ":")))

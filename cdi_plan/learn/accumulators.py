@@ -7,7 +7,8 @@ Each accumulator keeps the intersections that define a safe (SAM-style) operator
 - add effects: lifted atoms that explained an observed addition and were true in every
   post-state;
 - delete effects: lifted atoms that explained an observed deletion and were false in every
-  post-state.
+  post-state, or, where true, re-added by an add effect (PDDL applies deletes before adds, so
+  ``(not (q ?a ?b))`` with ``(q ?b ?b)`` leaves ``(q o o)`` true for ``?a = ?b = o``).
 
 After the first observation, a new observation only filters the current candidates, so the
 cost of adding a transition does not grow with the number already seen. The distinct
@@ -24,6 +25,8 @@ from cdi_plan.learn.lifting import Lifter, variable
 from cdi_plan.model import Atom, Number, State
 
 __all__ = ["Accumulator", "Observation"]
+
+_MAX_CONFLICTS = 64
 
 Observation = tuple[tuple[str, ...], State, State]
 """``(objects bound to the parameters, pre-state, post-state)``."""
@@ -74,6 +77,7 @@ class Accumulator:
     post: set[Atom] | None = None
     add_explained: set[Atom] = field(default_factory=set)
     del_explained: set[Atom] = field(default_factory=set)
+    del_conflicts: dict[Atom, list[Observation]] = field(default_factory=dict)
     del_banned: set[Atom] = field(default_factory=set)
 
     def __post_init__(self) -> None:
@@ -85,16 +89,15 @@ class Accumulator:
         """Return the internal parameter variables."""
         return tuple(variable(i) for i in range(self.arity))
 
-    def lifter(self, args: tuple[str, ...], state: State | None = None) -> Lifter:
-        """Return the lifter of one grounding."""
+    def lifter(self, args: tuple[str, ...], *states: State) -> Lifter:
+        """Return the lifter of one grounding (every object of ``states`` if all are constants)."""
         constants: set[str] = set(self.constants)
-        if self.all_constants and state is not None:
-            constants |= state.objects()
+        if self.all_constants:
+            for state in states:
+                constants |= state.objects()
         return Lifter(args, constants)
 
-    def observe(
-        self, args: tuple[str, ...], s: State, s2: State, cost: Number | None
-    ) -> None:
+    def observe(self, args: tuple[str, ...], s: State, s2: State, cost: Number | None) -> None:
         """Add one successful transition of this operator."""
         self.support += 1
         self.costs.add(cost)
@@ -104,16 +107,14 @@ class Accumulator:
         self.observations.add(obs)
         for objs, arg in zip(self.param_objects, args, strict=True):
             objs.add(arg)
-        lifter = self.lifter(args, s)
-        missing = {
-            o for a in s2.facts ^ s.facts for o in a.args if o not in args
-        } - self.constants
+        lifter = self.lifter(args, s, s2)
+        missing = {o for a in s2.facts ^ s.facts for o in a.args if o not in args} - self.constants
         if missing and not self.all_constants:
             self.constants |= missing
             self._recompute()
             return
         self._filter(lifter, s, s2)
-        self._explain(lifter, s, s2)
+        self._explain(lifter, s, s2, obs)
 
     def _filter(self, lifter: Lifter, s: State, s2: State) -> None:
         if self.pre is None or self.all_constants:
@@ -133,7 +134,9 @@ class Accumulator:
     def _filter_negative(self, lifter: Lifter, s: State) -> None:
         if self.neg_pre is None:
             self.neg_pre = {
-                a for a in self.all_liftings(lifter, self.predicates) if lifter.ground(a) not in s.facts
+                a
+                for a in self.all_liftings(lifter, self.predicates)
+                if lifter.ground(a) not in s.facts
             }
             return
         self.neg_pre = {a for a in self.neg_pre if lifter.ground(a) not in s.facts}
@@ -152,27 +155,37 @@ class Accumulator:
         if self.negative and self.neg_pre is not None:
             self.neg_pre |= self.all_liftings(Lifter((), self.constants), predicates)
 
-    def _explain(self, lifter: Lifter, s: State, s2: State) -> None:
+    def _explain(self, lifter: Lifter, s: State, s2: State, obs: Observation) -> None:
         self.add_explained |= lifter.lift_all(s2.facts - s.facts)
-        for d in self.del_explained:
+        for d in self.del_explained - self.del_banned:
             if lifter.ground(d) in s2.facts:
-                self.del_banned.add(d)
+                self._conflict(d, obs)
         fresh = lifter.lift_all(s.facts - s2.facts) - self.del_explained
         for d in fresh:
             self.del_explained.add(d)
-            for args, _, post in self.observations:
-                if self.lifter(args, post).ground(d) in post.facts:
-                    self.del_banned.add(d)
-                    break
+            for past in self.observations:
+                if (
+                    past is not obs
+                    and self.lifter(past[0], past[1], past[2]).ground(d) in past[2].facts
+                ):
+                    self._conflict(d, past)
+
+    def _conflict(self, d: Atom, obs: Observation) -> None:
+        """Record that deleting ``d`` contradicts ``obs`` unless an add effect restores it."""
+        conflicts = self.del_conflicts.setdefault(d, [])
+        conflicts.append(obs)
+        if len(conflicts) > _MAX_CONFLICTS:
+            self.del_banned.add(d)
 
     def _recompute(self) -> None:
         """Recompute every intersection from the kept observations (a constant appeared)."""
         self.pre = self.post = self.neg_pre = None
         self.add_explained, self.del_explained, self.del_banned = set(), set(), set()
-        for args, s, s2 in self.observations:
-            lifter = self.lifter(args, s)
-            self._filter(lifter, s, s2)
-            self._explain(lifter, s, s2)
+        self.del_conflicts = {}
+        for obs in self.observations:
+            lifter = self.lifter(*obs)
+            self._filter(lifter, obs[1], obs[2])
+            self._explain(lifter, obs[1], obs[2], obs)
 
     # -- results ----------------------------------------------------------------------------
 
@@ -184,19 +197,32 @@ class Accumulator:
         """Return the negative preconditions (empty unless learned)."""
         return frozenset(self.neg_pre or ())
 
-    def add(self) -> frozenset[Atom]:
-        """Return the add effects."""
-        return frozenset(self.add_explained & (self.post or set()))
+    def effects(self) -> tuple[frozenset[Atom], frozenset[Atom]]:
+        """Return ``(add, delete)``: the add effects include those that restore a deletion."""
+        post = self.post or set()
+        add = set(self.add_explained & post)
+        delete = set()
+        for d in self.del_explained - self.del_banned:
+            rescues = [self._rescue(d, obs, post, add) for obs in self.del_conflicts.get(d, ())]
+            if all(r is not None for r in rescues):
+                delete.add(d)
+                add.update(r for r in rescues if r is not None)
+        return frozenset(add), frozenset(delete)
 
-    def delete(self) -> frozenset[Atom]:
-        """Return the delete effects."""
-        return frozenset(self.del_explained - self.del_banned)
+    def _rescue(self, d: Atom, obs: Observation, post: set[Atom], add: set[Atom]) -> Atom | None:
+        """Return an always-true post atom that re-adds ``d``'s grounding in ``obs``, if any."""
+        lifter = self.lifter(*obs)
+        target = lifter.ground(d)
+        options = sorted(a for a in lifter.lift(target) if a in post and a != d)
+        preferred = [a for a in options if a in add]
+        chosen = preferred or options
+        return chosen[0] if chosen else None
 
     def unexplained(self) -> list[str]:
         """Describe the observations the learned effects do not reproduce (non-STRIPS data)."""
-        add, delete, out = self.add(), self.delete(), []
+        (add, delete), out = self.effects(), []
         for args, s, s2 in sorted(self.observations, key=lambda o: o[0]):
-            lifter = self.lifter(args, s)
+            lifter = self.lifter(args, s, s2)
             predicted = (s.facts - {lifter.ground(d) for d in delete}) | {
                 lifter.ground(a) for a in add
             }

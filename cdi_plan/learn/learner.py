@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Literal
 
 from cdi_plan.domain import OBJECT, Domain, Operator
@@ -59,7 +60,9 @@ class OperatorLearner:
         self._effects: dict[CanonicalEffect, Accumulator] = {}
         self._grounded: dict[Atom, Accumulator] = {}
         self._failures: dict[Atom, int] = {}
-        self._effect_cache: dict[tuple[frozenset[Atom], frozenset[Atom]], tuple] = {}
+        self._effect_cache: dict[
+            tuple[frozenset[Atom], frozenset[Atom]], tuple[CanonicalEffect, tuple[str, ...]]
+        ] = {}
         self.transitions = 0
         self.failed = 0
         self.unchanged = 0
@@ -202,9 +205,7 @@ class OperatorLearner:
         named: list[tuple[str, Accumulator]] = [
             (name, acc) for name, acc in sorted(self._labelled.items())
         ]
-        named += [
-            ("_".join((a.name, *a.args)), acc) for a, acc in sorted(self._grounded.items())
-        ]
+        named += [("_".join((a.name, *a.args)), acc) for a, acc in sorted(self._grounded.items())]
         effects = sorted(self._effects.items(), key=lambda kv: _effect_sort_key(kv[0]))
         for name, (_, acc) in zip(effect_names([e for e, _ in effects]), effects, strict=True):
             named.append((name, acc))
@@ -215,14 +216,15 @@ class OperatorLearner:
         rename = readable_variables(types)
         params = tuple((rename[f"?{i}"], t) for i, t in enumerate(types))
         pre = {_rename(a, rename) for a in acc.precondition()}
+        add, delete = acc.effects()
         neg = {_rename(a, rename) for a in acc.negative_precondition() if self._typed(a, types)}
         return Operator(
             name,
             params,
             frozenset(pre),
             frozenset(neg),
-            frozenset(_rename(a, rename) for a in acc.add()),
-            frozenset(_rename(a, rename) for a in acc.delete()),
+            frozenset(_rename(a, rename) for a in add),
+            frozenset(_rename(a, rename) for a in delete),
             acc.costs.minimum,
         )
 
@@ -233,7 +235,9 @@ class OperatorLearner:
             return False
         for term, expected in zip(atom.args, sig, strict=True):
             actual = (
-                param_types[int(term[1:])] if term.startswith("?") else self.vocabulary.type_of(term)
+                param_types[int(term[1:])]
+                if term.startswith("?")
+                else self.vocabulary.type_of(term)
             )
             if expected not in (OBJECT, actual):
                 return False
@@ -253,7 +257,9 @@ class OperatorLearner:
                     support=acc.support,
                     distinct=len(acc.observations),
                     cost=acc.costs.minimum,
-                    mean_cost=acc.costs.total / acc.costs.count if acc.costs.count else None,
+                    mean_cost=Fraction(acc.costs.total, acc.costs.count)
+                    if acc.costs.count
+                    else None,
                     excluded=tuple(failed),
                     unexplained=tuple(acc.unexplained()[:10]),
                 )

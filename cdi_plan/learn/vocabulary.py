@@ -106,4 +106,3 @@ class Vocabulary:
     def types(self) -> frozenset[str]:
         """Return every declared object type."""
         return frozenset(self.object_types.values()) - {OBJECT}
-
