@@ -1,0 +1,352 @@
+"""Reward machines: automata whose edges pay rewards, for RL with imaginary plans.
+
+A :class:`RewardMachine` reads, after each environment step, the symbolic state the agent is in
+and moves along the edge whose guard holds, paying that edge's reward. Rewards come from a
+:class:`RewardConfig` and the automaton's distances to acceptance (the plan's checkpoints);
+:class:`PotentialShaping` adds ``gamma * Φ(u') - Φ(u)`` with ``Φ`` from value iteration over the
+machine; :meth:`RewardMachine.counterfactual` gives, for a batch of labels, the next machine
+state and reward from *every* machine state (CRM, Toro Icarte et al., 2022).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from cdi_plan.model import Atom, State
+from cdi_rl.automata import Automaton, plan_automaton, progression_automaton
+from cdi_rl.labeling import LabelingFunction
+from cdi_rl.ltl import Atomic, Formula, parse
+from cdi_rl.plan_ltl import plan_formula
+from cdi_rl.rm_compile import CompiledGuard, compile_guard
+
+__all__ = ["PotentialShaping", "RMEdge", "RewardConfig", "RewardMachine"]
+
+
+@dataclass(frozen=True, slots=True)
+class RewardConfig:
+    """How a machine built from an automaton pays.
+
+    Let ``d(u)`` be the fewest edges from ``u`` to acceptance, ``d_0`` the initial state's. An
+    edge ``u → v`` with ``d(v) < d(u)`` reaches checkpoints ``d_0 - d(u) … d_0 - d(v) - 1``.
+    """
+
+    checkpoint: float = 1.0
+    """``R_m``: paid for the ``j``-th checkpoint (0-based) as ``checkpoint · growth**j``."""
+    goal: float = 1.0
+    """Paid in addition on an edge into an accepting state from a non-accepting one."""
+    growth: float = 1.0
+    """Factor by which each checkpoint pays more than the one before (``> 0``)."""
+    step: float = 0.0
+    """Paid on every other edge out of a live, non-accepting state (e.g. ``-0.01``)."""
+    violation: float = 0.0
+    """Paid on an edge from a live state into a dead one (the plan can no longer succeed)."""
+
+    def __post_init__(self) -> None:
+        if not self.growth > 0:
+            raise ValueError(f"growth must be positive, not {self.growth}")
+
+
+@dataclass(frozen=True, slots=True)
+class RMEdge:
+    """A transition ``source → target`` on letters that satisfy ``guard``, paying ``reward``."""
+
+    source: int
+    target: int
+    guard: Formula
+    reward: float
+
+
+@dataclass(frozen=True, slots=True)
+class RewardMachine:
+    """A reward machine over symbolic states.
+
+    :ivar atoms: the atomic formulas the guards read; bit ``i`` of a label mask is ``atoms[i]``.
+    :ivar states: per machine state, the formula the rest of the episode must satisfy.
+    :ivar initial: the initial machine state.
+    :ivar accepting: the accepting machine states (the plan is complete).
+    :ivar edges: the transitions with their rewards; the guards out of a state are exclusive and
+        complete.
+    """
+
+    atoms: tuple[Atomic, ...]
+    states: tuple[Formula, ...]
+    initial: int
+    accepting: frozenset[int]
+    edges: tuple[RMEdge, ...]
+    labels: LabelingFunction = field(init=False, repr=False, compare=False)
+    _out: tuple[tuple[tuple[CompiledGuard, int, float], ...], ...] = field(
+        init=False, repr=False, compare=False
+    )
+    _steps: dict[tuple[int, int], tuple[int, float]] = field(init=False, repr=False, compare=False)
+    _columns: dict[int, tuple[np.ndarray, np.ndarray]] = field(
+        init=False, repr=False, compare=False
+    )
+
+    def __post_init__(self) -> None:
+        self.automaton  # validates indices and guards  # noqa: B018
+        index = {a: i for i, a in enumerate(self.atoms)}
+        out: list[list[tuple[CompiledGuard, int, float]]] = [[] for _ in self.states]
+        for e in self.edges:
+            out[e.source].append((compile_guard(e.guard, index), e.target, e.reward))
+        object.__setattr__(self, "labels", LabelingFunction(self.atoms))
+        object.__setattr__(self, "_out", tuple(tuple(o) for o in out))
+        object.__setattr__(self, "_steps", {})
+        object.__setattr__(self, "_columns", {})
+
+    # -- construction ---------------------------------------------------------------------
+
+    @classmethod
+    def from_automaton(
+        cls, automaton: Automaton, config: RewardConfig | None = None
+    ) -> RewardMachine:
+        """Attach rewards to an automaton's edges following ``config``."""
+        config = config or RewardConfig()
+        dist = automaton.distances()
+        d0 = dist[automaton.initial]
+        edges = tuple(
+            RMEdge(
+                e.source,
+                e.target,
+                e.guard,
+                _edge_reward(e.source, e.target, dist, d0, automaton.accepting, config),
+            )
+            for e in automaton.edges
+        )
+        return cls(automaton.atoms, automaton.states, automaton.initial, automaton.accepting, edges)
+
+    @classmethod
+    def from_plan(
+        cls,
+        states: Sequence[State],
+        actions: Sequence[Atom | None] | None = None,
+        config: RewardConfig | None = None,
+        **options: Any,
+    ) -> RewardMachine:
+        """Build the machine of a plan's symbolic trace ``s_0 … s_n``.
+
+        ``options`` go to :func:`~cdi_rl.plan_ltl.plan_formula`. A plan with no step (or no step
+        that changes anything) gives a one-state machine that accepts at once.
+        """
+        plan = plan_formula(states, actions, **options)
+        return cls.from_automaton(plan_automaton(plan), config)
+
+    @classmethod
+    def from_formula(
+        cls, formula: Formula | str, config: RewardConfig | None = None, **options: Any
+    ) -> RewardMachine:
+        """Build the machine of any LTLf formula by progression (``options`` go there)."""
+        if isinstance(formula, str):
+            formula = parse(formula)
+        return cls.from_automaton(progression_automaton(formula, **options), config)
+
+    # -- structure ------------------------------------------------------------------------
+
+    @property
+    def automaton(self) -> Automaton:
+        """Return the machine without its rewards."""
+        from cdi_rl.automata import Edge
+
+        edges = tuple(Edge(e.source, e.target, e.guard) for e in self.edges)
+        return Automaton(self.atoms, self.states, self.initial, self.accepting, edges)
+
+    @property
+    def n_states(self) -> int:
+        """Return the number of machine states."""
+        return len(self.states)
+
+    @property
+    def dead(self) -> frozenset[int]:
+        """Return the states from which acceptance is unreachable."""
+        return self.automaton.dead()
+
+    @property
+    def terminal(self) -> frozenset[int]:
+        """Return the states that end an episode: accepting and dead ones."""
+        return self.accepting | self.dead
+
+    def one_hot(self, state: int) -> np.ndarray:
+        """Return the one-hot ``float32`` encoding of a machine state."""
+        vec = np.zeros(self.n_states, dtype=np.float32)
+        vec[state] = 1.0
+        return vec
+
+    # -- stepping -------------------------------------------------------------------------
+
+    def step(self, state: int, symbolic: State) -> tuple[int, float]:
+        """Return the next machine state and the reward after reaching ``symbolic``."""
+        return self.step_mask(state, self.labels.mask(symbolic))
+
+    def step_mask(self, state: int, mask: int) -> tuple[int, float]:
+        """Return the next machine state and the reward for a label mask."""
+        key = (state, mask)
+        hit = self._steps.get(key)
+        if hit is None:
+            hit = self._transition(state, mask)
+            if len(self._steps) >= 1 << 18:
+                self._steps.clear()
+            self._steps[key] = hit
+        return hit
+
+    def _transition(self, state: int, mask: int) -> tuple[int, float]:
+        for guard, target, reward in self._out[state]:
+            if guard(mask):
+                return target, reward
+        raise ValueError(f"no edge out of machine state {state} accepts label mask {mask:#x}")
+
+    def run(self, trace: Sequence[State]) -> tuple[list[int], list[float]]:
+        """Return the machine states visited (initial first) and the rewards paid on ``trace``."""
+        visited, rewards = [self.initial], []
+        for symbolic in trace:
+            nxt, reward = self.step(visited[-1], symbolic)
+            visited.append(nxt)
+            rewards.append(reward)
+        return visited, rewards
+
+    # -- counterfactual experience ----------------------------------------------------------
+
+    def masks(self, labels: np.ndarray | Sequence[int]) -> np.ndarray:
+        """Return label masks from a ``(batch, len(atoms))`` boolean array or from masks."""
+        arr = np.asarray(labels)
+        if arr.ndim == 1:
+            return arr
+        if arr.ndim != 2 or arr.shape[1] != len(self.atoms):
+            raise ValueError(f"labels must have shape (batch, {len(self.atoms)}), not {arr.shape}")
+        if len(self.atoms) <= 62:
+            weights = np.left_shift(np.int64(1), np.arange(len(self.atoms), dtype=np.int64))
+            return np.asarray(arr.astype(np.int64) @ weights, dtype=np.int64)
+        return np.array([sum(1 << i for i in np.flatnonzero(row)) for row in arr], dtype=object)
+
+    def counterfactual(self, labels: np.ndarray | Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
+        """Return the next state and reward from every machine state, for a batch of labels.
+
+        :param labels: the labels of the batch's next symbolic states: ``(batch, len(atoms))``
+            booleans (as :meth:`LabelingFunction.bits` gives) or ``(batch,)`` masks.
+        :returns: ``next_states`` (``int64``) and ``rewards`` (``float32``), each of shape
+            ``(n_states, batch)``: entry ``[u, b]`` is the step from machine state ``u``.
+        """
+        masks = self.masks(labels)
+        unique, inverse = np.unique(masks, return_inverse=True)
+        cols = [self._column(int(m)) for m in unique]
+        nxt = np.stack([c[0] for c in cols], axis=1) if cols else np.zeros((self.n_states, 0))
+        rew = np.stack([c[1] for c in cols], axis=1) if cols else np.zeros((self.n_states, 0))
+        inverse = inverse.reshape(-1)
+        return nxt[:, inverse].astype(np.int64), rew[:, inverse].astype(np.float32)
+
+    def _column(self, mask: int) -> tuple[np.ndarray, np.ndarray]:
+        hit = self._columns.get(mask)
+        if hit is None:
+            steps = [self.step_mask(u, mask) for u in range(self.n_states)]
+            hit = (np.array([s[0] for s in steps]), np.array([s[1] for s in steps]))
+            if len(self._columns) >= 1 << 16:
+                self._columns.clear()
+            self._columns[mask] = hit
+        return hit
+
+    # -- shaping --------------------------------------------------------------------------
+
+    def values(self, gamma: float, *, tol: float = 1e-9, max_iter: int = 100_000) -> np.ndarray:
+        """Return optimal machine-state values by value iteration.
+
+        The machine is read as a deterministic MDP whose actions are its edges (an agent that
+        can produce any label): ``V(u) = max_e r_e + gamma * V(target_e)``, with ``V = 0`` in
+        :attr:`terminal` states (the episode ends there).
+
+        :param gamma: the discount, ``0 ≤ gamma < 1`` (``gamma = 1`` is allowed when no cycle
+            pays a positive reward).
+        """
+        if not 0 <= gamma <= 1:
+            raise ValueError(f"gamma must lie in [0, 1], not {gamma}")
+        terminal = self.terminal
+        v = np.zeros(self.n_states)
+        for _ in range(max_iter):
+            new = np.array(
+                [
+                    0.0 if u in terminal else max(r + gamma * v[t] for _, t, r in self._out[u])
+                    for u in range(self.n_states)
+                ]
+            )
+            if np.max(np.abs(new - v), initial=0.0) <= tol:
+                return new
+            v = new
+        raise ValueError("value iteration did not converge: a positive-reward cycle with gamma=1?")
+
+    def shaping(
+        self,
+        *,
+        gamma: float,
+        sign: float,
+        potential: Literal["value", "distance"] = "value",
+        gamma_vi: float | None = None,
+        scale: float = 1.0,
+    ) -> PotentialShaping:
+        """Return potential-based shaping ``F(u, u') = gamma * Φ(u') - Φ(u)`` for this machine.
+
+        ``Φ(u) = sign · scale · V(u)`` (``potential="value"``, :meth:`values` with ``gamma_vi``,
+        default ``gamma``) or ``Φ(u) = sign · scale · d(u)`` (``"distance"``, edges to acceptance;
+        dead states one more than the farthest live one). ``Φ`` is 0 in :attr:`terminal` states.
+        On an optimal edge of reward ``r``, ``r + F = r + sign · ((gamma - gamma_vi) · V(u') - r)``:
+        ``sign=-1`` doubles the progress signal, ``sign=+1`` cancels it (equal discounts). For
+        distances, ``sign=-1`` makes ``Φ`` grow towards acceptance. See docs/reward_machines.md.
+        """
+        if sign not in (1, -1):
+            raise ValueError(f"sign must be +1 or -1, not {sign}")
+        if potential == "value":
+            base = self.values(gamma if gamma_vi is None else gamma_vi)
+        elif potential == "distance":
+            dist = self.automaton.distances()
+            far = max((d for d in dist if d is not None), default=0) + 1
+            base = np.array([far if d is None else d for d in dist], dtype=float)
+        else:
+            raise ValueError(f"potential must be 'value' or 'distance', not {potential!r}")
+        phi = sign * scale * base
+        phi[list(self.terminal)] = 0.0
+        return PotentialShaping(tuple(float(p) for p in phi), gamma)
+
+
+@dataclass(frozen=True, slots=True)
+class PotentialShaping:
+    """Potential-based shaping over machine states (Ng, Harada & Russell, 1999).
+
+    :ivar potential: ``Φ(u)`` per machine state (0 for states that end an episode).
+    :ivar gamma: the agent's discount.
+    """
+
+    potential: tuple[float, ...]
+    gamma: float
+    _phi: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_phi", np.asarray(self.potential, dtype=np.float64))
+
+    def reward(self, state: int, next_state: int) -> float:
+        """Return ``gamma * Φ(next_state) - Φ(state)``."""
+        return self.gamma * self.potential[next_state] - self.potential[state]
+
+    def rewards(self, states: np.ndarray, next_states: np.ndarray) -> np.ndarray:
+        """Return the shaping term elementwise for arrays of machine states (``float32``)."""
+        shaped = self.gamma * self._phi[next_states] - self._phi[states]
+        return np.asarray(shaped, dtype=np.float32)
+
+
+def _edge_reward(
+    u: int,
+    v: int,
+    dist: tuple[int | None, ...],
+    d0: int | None,
+    accepting: frozenset[int],
+    config: RewardConfig,
+) -> float:
+    du, dv = dist[u], dist[v]
+    if du is None:
+        return 0.0
+    if dv is None:
+        return float(config.violation)
+    if dv < du and d0 is not None:
+        first, last = d0 - du, d0 - dv
+        reward = sum(config.checkpoint * config.growth ** max(j, 0) for j in range(first, last))
+        return float(reward + (config.goal if v in accepting and u not in accepting else 0.0))
+    return 0.0 if u in accepting else float(config.step)
