@@ -128,9 +128,14 @@ class _Builder:
     def term(self, term: str, var_types: dict[str, str]) -> Variable | Constant:
         if is_variable(term):
             ident = self.names("variable", term[1:])
-            return Variable(ident, [self.type_name(var_types.get(term, OBJECT))])
+            return Variable(ident, self._tags(var_types.get(term, OBJECT)))
         ctype = self.constant_types.get(term, OBJECT)
-        return Constant(self.names("object", term), self.type_name(ctype))
+        tags = self._tags(ctype)
+        return Constant(self.names("object", term), tags[0] if tags else None)
+
+    def _tags(self, t: str) -> list[str]:
+        """Return the type tags of type ``t`` (none for the root type)."""
+        return [] if t == OBJECT else [self.type_name(t)]
 
     def atom(self, atom: Atom, var_types: dict[str, str]) -> Predicate:
         terms = [self.term(t, var_types) for t in atom.args]
@@ -138,7 +143,7 @@ class _Builder:
 
     def signature(self, sig: Signature, kind: str) -> Predicate | NumericFunction:
         terms = [
-            Variable(f"x{i}" if t == OBJECT else f"{self.type_name(t)}{i}", [self.type_name(t)])
+            Variable(f"x{i}" if t == OBJECT else f"{self.type_name(t)}{i}", self._tags(t))
             for i, t in enumerate(sig.types, 1)
         ]
         name = self.names(kind, sig.name)

@@ -26,8 +26,6 @@ from cdi_plan.model import Atom, Number, State
 
 __all__ = ["Accumulator", "Observation"]
 
-_MAX_CONFLICTS = 64
-
 Observation = tuple[tuple[str, ...], State, State]
 """``(objects bound to the parameters, pre-state, post-state)``."""
 
@@ -77,7 +75,7 @@ class Accumulator:
     post: set[Atom] | None = None
     add_explained: set[Atom] = field(default_factory=set)
     del_explained: set[Atom] = field(default_factory=set)
-    del_conflicts: dict[Atom, list[Observation]] = field(default_factory=dict)
+    del_rescuers: dict[Atom, set[Atom]] = field(default_factory=dict)
     del_banned: set[Atom] = field(default_factory=set)
 
     def __post_init__(self) -> None:
@@ -171,17 +169,24 @@ class Accumulator:
                     self._conflict(d, past)
 
     def _conflict(self, d: Atom, obs: Observation) -> None:
-        """Record that deleting ``d`` contradicts ``obs`` unless an add effect restores it."""
-        conflicts = self.del_conflicts.setdefault(d, [])
-        conflicts.append(obs)
-        if len(conflicts) > _MAX_CONFLICTS:
+        """Record that deleting ``d`` contradicts ``obs`` unless an add effect restores it.
+
+        The lifted atoms that could restore it are intersected over all such observations; when
+        none is left, ``d`` cannot be a delete effect.
+        """
+        lifter = self.lifter(*obs)
+        options = {a for a in lifter.lift(lifter.ground(d)) if a != d}
+        old = self.del_rescuers.get(d)
+        rescuers = options if old is None else old & options
+        self.del_rescuers[d] = rescuers
+        if not rescuers:
             self.del_banned.add(d)
 
     def _recompute(self) -> None:
         """Recompute every intersection from the kept observations (a constant appeared)."""
         self.pre = self.post = self.neg_pre = None
         self.add_explained, self.del_explained, self.del_banned = set(), set(), set()
-        self.del_conflicts = {}
+        self.del_rescuers = {}
         for obs in self.observations:
             lifter = self.lifter(*obs)
             self._filter(lifter, obs[1], obs[2])
@@ -202,21 +207,17 @@ class Accumulator:
         post = self.post or set()
         add = set(self.add_explained & post)
         delete = set()
-        for d in self.del_explained - self.del_banned:
-            rescues = [self._rescue(d, obs, post, add) for obs in self.del_conflicts.get(d, ())]
-            if all(r is not None for r in rescues):
+        for d in sorted(self.del_explained - self.del_banned):
+            rescuers = self.del_rescuers.get(d)
+            if rescuers is None:
                 delete.add(d)
-                add.update(r for r in rescues if r is not None)
+                continue
+            usable = sorted(rescuers & post)
+            if usable:
+                delete.add(d)
+                preferred = [a for a in usable if a in add]
+                add.add((preferred or usable)[0])
         return frozenset(add), frozenset(delete)
-
-    def _rescue(self, d: Atom, obs: Observation, post: set[Atom], add: set[Atom]) -> Atom | None:
-        """Return an always-true post atom that re-adds ``d``'s grounding in ``obs``, if any."""
-        lifter = self.lifter(*obs)
-        target = lifter.ground(d)
-        options = sorted(a for a in lifter.lift(target) if a in post and a != d)
-        preferred = [a for a in options if a in add]
-        chosen = preferred or options
-        return chosen[0] if chosen else None
 
     def unexplained(self) -> list[str]:
         """Describe the observations the learned effects do not reproduce (non-STRIPS data)."""
