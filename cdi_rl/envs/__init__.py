@@ -1,0 +1,56 @@
+"""Worlds for open-world adaptation: the built-in tabletop pick-and-place world and its novelties.
+
+Numpy and Gymnasium only. The pieces: :class:`TabletopEnv` (the world), :mod:`.novelties`
+(named world changes and their registry), :class:`Detector` (observation -> symbolic state),
+:mod:`.executors` (``<I, pi, beta>`` for the base operators), :mod:`.oracles` (plans that solve
+each novelty) and :class:`TransitionRecorder` (symbolic transitions as JSON lines).
+"""
+
+from cdi_rl.envs.controllers import ControllerConfig, Controllers
+from cdi_rl.envs.detector import Detector, DetectorConfig
+from cdi_rl.envs.executors import (
+    ExecutionResult,
+    Executor,
+    PlanResult,
+    base_executors,
+    execute,
+    run_plan,
+)
+from cdi_rl.envs.layout import WorldConfig
+from cdi_rl.envs.novelties import Novelty, get_novelty, novelty_names, register_novelty
+from cdi_rl.envs.operators import BASE_OPERATORS, BASE_PLAN, GroundOperator
+from cdi_rl.envs.oracles import base_plan, oracle_plan, register_oracle
+from cdi_rl.envs.recording import TransitionRecorder
+from cdi_rl.envs.registry import GYM_ID, make_tabletop, make_world, register_world, world_names
+from cdi_rl.envs.tabletop import TabletopEnv
+
+__all__ = [
+    "BASE_OPERATORS",
+    "BASE_PLAN",
+    "GYM_ID",
+    "ControllerConfig",
+    "Controllers",
+    "Detector",
+    "DetectorConfig",
+    "ExecutionResult",
+    "Executor",
+    "GroundOperator",
+    "Novelty",
+    "PlanResult",
+    "TabletopEnv",
+    "TransitionRecorder",
+    "WorldConfig",
+    "base_executors",
+    "base_plan",
+    "execute",
+    "get_novelty",
+    "make_tabletop",
+    "make_world",
+    "novelty_names",
+    "oracle_plan",
+    "register_novelty",
+    "register_oracle",
+    "register_world",
+    "run_plan",
+    "world_names",
+]

@@ -1,0 +1,126 @@
+"""The base operators of the pick-and-place domain, grounded, as in ``domains/pickplace.pddl``.
+
+A :class:`Condition` is a conjunction of positive and negative ground literals tested on a
+detector state; an operator's preconditions give an executor's initiation test and its effects the
+termination test.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+from cdi_plan.model import Atom, State, parse_atom
+
+__all__ = ["BASE_OPERATORS", "BASE_PLAN", "Condition", "GroundOperator", "condition"]
+
+
+@dataclass(frozen=True, slots=True)
+class Condition:
+    """A conjunction of ground literals.
+
+    :ivar positive: atoms that must hold.
+    :ivar negative: atoms that must not hold.
+    """
+
+    positive: frozenset[Atom] = frozenset()
+    negative: frozenset[Atom] = frozenset()
+
+    def __call__(self, state: State) -> bool:
+        """Return whether ``state`` satisfies every literal."""
+        facts = state.facts
+        return self.positive <= facts and not (self.negative & facts)
+
+    def __str__(self) -> str:
+        lits = [str(a) for a in sorted(self.positive)]
+        lits += [f"(not {a})" for a in sorted(self.negative)]
+        return "(and " + " ".join(lits) + ")" if len(lits) != 1 else lits[0]
+
+
+def condition(positive: Iterable[str] = (), negative: Iterable[str] = ()) -> Condition:
+    """Build a :class:`Condition` from atom strings such as ``"at(can,pick)"``."""
+    return Condition(
+        frozenset(parse_atom(a) for a in positive), frozenset(parse_atom(a) for a in negative)
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class GroundOperator:
+    """A grounded STRIPS operator with negative preconditions.
+
+    :ivar action: the grounded action, e.g. ``(pick gripper can pick)``.
+    :ivar precondition: what must hold before.
+    :ivar add: atoms made true.
+    :ivar delete: atoms made false.
+    """
+
+    action: Atom
+    precondition: Condition
+    add: frozenset[Atom]
+    delete: frozenset[Atom]
+
+    @property
+    def name(self) -> str:
+        """Return the operator's name."""
+        return self.action.name
+
+    @property
+    def effect(self) -> Condition:
+        """Return the effects as a condition: what holds once the operator has succeeded."""
+        return Condition(self.add, self.delete - self.add)
+
+    def applicable(self, state: State) -> bool:
+        """Return whether the preconditions hold in ``state``."""
+        return self.precondition(state)
+
+    def apply(self, state: State) -> State:
+        """Return the successor of ``state`` under the operator's boolean effects."""
+        return State((state.facts - self.delete) | self.add, state.fluents)
+
+
+def _op(action: str, pre: str, neg: str, add: str, delete: str) -> GroundOperator:
+    def atoms(text: str) -> frozenset[Atom]:
+        return frozenset(parse_atom(a) for a in text.split())
+
+    return GroundOperator(
+        parse_atom(action), Condition(atoms(pre), atoms(neg)), atoms(add), atoms(delete)
+    )
+
+
+BASE_OPERATORS: dict[str, GroundOperator] = {
+    op.name: op
+    for op in (
+        _op(
+            "reach_pick(gripper,can,pick)",
+            "at(can,pick) gripper_open(gripper)",
+            "grasped(can)",
+            "at_gripper(gripper,pick) near(gripper,can)",
+            "",
+        ),
+        _op(
+            "pick(gripper,can,pick)",
+            "at_gripper(gripper,pick) near(gripper,can) at(can,pick) gripper_open(gripper)",
+            "grasped(can)",
+            "grasped(can)",
+            "at(can,pick) gripper_open(gripper)",
+        ),
+        _op(
+            "reach_drop(gripper,can,pick,drop)",
+            "at_gripper(gripper,pick) grasped(can)",
+            "",
+            "at_gripper(gripper,drop)",
+            "at_gripper(gripper,pick)",
+        ),
+        _op(
+            "drop(gripper,can,drop)",
+            "at_gripper(gripper,drop) grasped(can)",
+            "",
+            "at(can,drop) gripper_open(gripper)",
+            "grasped(can) near(gripper,can)",
+        ),
+    )
+}
+"""The four base operators grounded on the one can and the two bins, by name."""
+
+BASE_PLAN: tuple[str, ...] = ("reach_pick", "pick", "reach_drop", "drop")
+"""The plan that solves the base task ``at(can,drop)`` from the initial state."""

@@ -1,0 +1,155 @@
+"""Record the symbolic transitions an agent experiences as JSON lines (``docs/transitions.md``).
+
+Unlabelled (the paper's exploration setting): one line each time the detector's boolean facts
+change (or, with ``on="state"``, any fluent too), from the state where the previous segment ended,
+with the steps taken as ``cost``. Labelled: between :meth:`TransitionRecorder.begin` and
+:meth:`TransitionRecorder.end` the whole executor run is one line with its ``action`` and
+``success``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import IO, Any, Literal, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+
+from cdi_plan.exceptions import InputError
+from cdi_plan.model import Atom, State
+from cdi_rl.envs.detector import Detector
+
+__all__ = ["OBJECT_TYPES", "TransitionRecorder", "state_to_json"]
+
+OBJECT_TYPES: dict[str, str] = {
+    "gripper": "gripper",
+    "can": "item",
+    "pick": "location",
+    "drop": "location",
+    "door": "door",
+    "lock": "zone",
+    "switch": "zone",
+}
+"""The PDDL type of each object the tabletop detector names."""
+
+
+def state_to_json(state: State) -> dict[str, Any]:
+    """Return ``state`` as a transition-file object: true atoms and fluent values."""
+    out: dict[str, Any] = {str(a): True for a in sorted(state.facts)}
+    for fluent, value in sorted(state.fluents.items()):
+        out[str(fluent)] = value if isinstance(value, int) else float(value)
+    return out
+
+
+class TransitionRecorder(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray]):
+    """Write symbolic transitions of the wrapped tabletop world to a JSON-lines sink.
+
+    :param env: the world (observations in the tabletop layout).
+    :param sink: a path (overwritten) or an open text stream (left open on :meth:`close`).
+    :param detector: the detector; the default one when omitted.
+    :param on: ``"facts"``: a line when a boolean fact changes; ``"state"``: when anything does.
+    :param episode_prefix: episode ids are this prefix and a counter of resets.
+    :raises InputError: ``on`` is neither ``"facts"`` nor ``"state"``.
+    """
+
+    def __init__(
+        self,
+        env: gym.Env[np.ndarray, np.ndarray],
+        sink: str | Path | IO[str],
+        detector: Detector | None = None,
+        *,
+        on: Literal["facts", "state"] = "facts",
+        episode_prefix: str = "ep",
+    ) -> None:
+        super().__init__(env)
+        if on not in ("facts", "state"):
+            raise InputError(f"on must be 'facts' or 'state', not {on!r}")
+        self.detector = detector if detector is not None else Detector()
+        self._own = isinstance(sink, (str, Path))
+        self._out: IO[str] = (
+            open(sink, "w", encoding="utf-8") if isinstance(sink, (str, Path)) else sink
+        )
+        self._on = on
+        self._prefix = episode_prefix
+        self._episodes = -1
+        self._state: State | None = None
+        self._steps = 0
+        self._label: tuple[Atom, State, int] | None = None
+        self._objects_written = False
+        self.lines_written = 0
+
+    @property
+    def episode(self) -> str:
+        """Return the id of the current episode."""
+        return f"{self._prefix}{max(self._episodes, 0)}"
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset the world and start a new episode id."""
+        obs, info = self.env.reset(seed=seed, options=options)
+        self._episodes += 1
+        self._state = self.detector(obs)
+        self._steps = 0
+        self._label = None
+        self._objects_written = False
+        return obs, info
+
+    def step(
+        self, action: np.ndarray
+    ) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
+        """Step the world; write a line if the symbolic state changed outside a labelled run."""
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if self._state is None:
+            raise InputError("TransitionRecorder.step called before reset")
+        state = self.detector(obs)
+        self._steps += 1
+        if self._label is None and self._changed(self._state, state):
+            self._write(self._state, state, self._steps, None, True)
+            self._state, self._steps = state, 0
+        elif self._label is not None:
+            self._state = state
+        return obs, reward, terminated, truncated, info
+
+    def begin(self, action: Atom) -> None:
+        """Start a labelled run of ``action``: the next :meth:`end` writes it as one line."""
+        if self._state is None:
+            raise InputError("TransitionRecorder.begin called before reset")
+        self._label = (action, self._state, self._steps)
+
+    def end(self, success: bool = True) -> None:
+        """Write the labelled run started by :meth:`begin` (skipped if it succeeded unchanged)."""
+        if self._label is None or self._state is None:
+            raise InputError("TransitionRecorder.end called without begin")
+        action, start, steps0 = self._label
+        cost = self._steps - steps0
+        if not success or self._changed(start, self._state):
+            self._write(start, self._state, cost, action, success)
+        self._label = None
+        self._steps = 0
+
+    def close(self) -> None:
+        """Close the sink if the recorder opened it, then the world."""
+        if self._own:
+            self._out.close()
+        super().close()
+
+    def _changed(self, a: State, b: State) -> bool:
+        return a.facts != b.facts if self._on == "facts" else a != b
+
+    def _write(self, s: State, s2: State, cost: int, action: Atom | None, success: bool) -> None:
+        line: dict[str, Any] = {"state": state_to_json(s), "next_state": state_to_json(s2)}
+        if action is not None:
+            line["action"] = str(action)
+        if cost > 0:
+            line["cost"] = cost
+        line["episode"] = self.episode
+        if not success:
+            line["success"] = False
+        if not self._objects_written:
+            names = sorted(s.objects() | s2.objects())
+            line["objects"] = {n: OBJECT_TYPES.get(n, "object") for n in names}
+            self._objects_written = True
+        self._out.write(json.dumps(line, separators=(",", ":")) + "\n")
+        self.lines_written += 1
