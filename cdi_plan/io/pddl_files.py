@@ -1,0 +1,207 @@
+"""Read and write PDDL domain and problem files as :class:`Domain` and :class:`Problem` values.
+
+Parsing uses the ``pddl`` package (lark). Its errors are converted here, once, into
+:class:`~cdi_plan.exceptions.InputError` carrying file, line and column; ``sys.tracebacklimit``,
+which a failed ``pddl`` parse leaves at 0 for the whole process, is restored. A problem is also
+checked against its domain (types, predicates, arities, objects), which neither ``pddl`` nor ENHSP
+does. Files are written atomically (a temporary file in the same folder, then a rename).
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import re
+import sys
+import tempfile
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, TypeVar
+
+from cdi_plan.domain import Domain
+from cdi_plan.exceptions import InputError
+from cdi_plan.io.pddl_check import check_domain, check_problem
+from cdi_plan.io.problem_text import problem_to_text
+from cdi_plan.pddl_build import NameMap, domain_to_text
+from cdi_plan.problem import Problem
+
+__all__ = [
+    "check_domain",
+    "check_problem",
+    "parse_domain_text",
+    "parse_problem_text",
+    "read_domain",
+    "read_problem",
+    "write_atomic",
+    "write_domain",
+    "write_problem",
+]
+
+T = TypeVar("T")
+_PARSERS: dict[str, Any] = {}
+_ACTION_RE = re.compile(r"\(\s*:action\b", re.IGNORECASE)
+
+
+def _parser(kind: str) -> Any:
+    """Return the cached ``pddl`` parser of ``kind`` (building one compiles the lark grammar)."""
+    parser = _PARSERS.get(kind)
+    if parser is None:
+        if kind == "domain":
+            from pddl.parser.domain import DomainParser
+
+            parser = DomainParser()
+        else:
+            from pddl.parser.problem import ProblemParser
+
+            parser = ProblemParser()
+        _PARSERS[kind] = parser
+    return parser
+
+
+@contextmanager
+def _restored_tracebacklimit() -> Iterator[None]:
+    had = hasattr(sys, "tracebacklimit")
+    old = getattr(sys, "tracebacklimit", None)
+    try:
+        yield
+    finally:
+        if had:
+            sys.tracebacklimit = old
+        elif hasattr(sys, "tracebacklimit"):
+            del sys.tracebacklimit
+
+
+def _add_missing_preconditions(text: str) -> str:
+    """Give every ``:action`` lacking ``:precondition`` an empty one (``pddl`` crashes on it)."""
+    starts = [m.start() for m in _ACTION_RE.finditer(text)] + [len(text)]
+    out = [text[: starts[0]]]
+    for begin, end in itertools.pairwise(starts):
+        block = text[begin:end]
+        if not re.search(r":precondition\b", block, re.IGNORECASE):
+            block = re.sub(r":effect\b", ":precondition (and) :effect", block, count=1, flags=re.I)
+        out.append(block)
+    return "".join(out)
+
+
+def _parse(kind: str, text: str, path: str) -> Any:
+    import lark
+    from pddl.exceptions import PDDLError
+
+    try:
+        with _restored_tracebacklimit():
+            try:
+                return _parser(kind)(text)
+            except TypeError:
+                return _parser(kind)(_add_missing_preconditions(text))
+    except lark.exceptions.UnexpectedEOF as e:
+        raise InputError(f"unexpected end of file: {_first_line(e)}", path) from e
+    except lark.exceptions.UnexpectedInput as e:
+        line = e.line if e.line > 0 else None
+        col = e.column if e.column > 0 else None
+        raise InputError(_first_line(e), path, line, col) from e
+    except lark.exceptions.VisitError as e:
+        raise InputError(f"invalid {kind}: {e.orig_exc}", path) from e
+    except (PDDLError, TypeError, ValueError, AttributeError) as e:
+        raise InputError(f"invalid {kind}: {e}", path) from e
+
+
+def _first_line(e: BaseException) -> str:
+    text = str(e).strip().splitlines()
+    first = text[0] if text else type(e).__name__
+    return re.sub(r",? at line \d+,? col(umn)? \d+\.?", "", first).rstrip(".")
+
+
+def _convert(fn: Callable[[Any], T], parsed: Any, path: str) -> T:
+    from cdi_plan.io.pddl_convert import UnsupportedFeature
+
+    try:
+        return fn(parsed)
+    except UnsupportedFeature as e:
+        raise InputError(f"unsupported PDDL feature: {e}", path) from e
+
+
+def parse_domain_text(text: str, path: str = "<string>") -> Domain:
+    """Parse PDDL domain text.
+
+    :raises InputError: it does not parse, uses an unsupported feature, or is inconsistent
+        (an undeclared predicate, type or constant, a wrong arity, an unbound variable).
+    """
+    from cdi_plan.io.pddl_convert import convert_domain
+
+    domain = _convert(convert_domain, _parse("domain", text, path), path)
+    check_domain(domain, text, path)
+    return domain
+
+
+def parse_problem_text(text: str, domain: Domain | None = None, path: str = "<string>") -> Problem:
+    """Parse PDDL problem text, checked against ``domain`` when given.
+
+    :raises InputError: it does not parse, uses an unsupported feature, or does not fit the
+        domain (unknown type, predicate, function or object, wrong arity, other domain name).
+    """
+    from cdi_plan.io.pddl_convert import convert_problem
+
+    problem = _convert(convert_problem, _parse("problem", text, path), path)
+    if domain is not None:
+        check_problem(problem, domain, text, path)
+    return problem
+
+
+def _read(path: str | os.PathLike[str]) -> str:
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except OSError as e:
+        raise InputError(f"cannot read the file: {e.strerror or e}", str(path)) from e
+    except UnicodeDecodeError as e:
+        raise InputError(f"not UTF-8 text ({e.reason})", str(path)) from e
+
+
+def read_domain(path: str | os.PathLike[str]) -> Domain:
+    """Read a PDDL domain file.
+
+    :raises InputError: see :func:`parse_domain_text`; also when the file cannot be read.
+    """
+    return parse_domain_text(_read(path), str(path))
+
+
+def read_problem(path: str | os.PathLike[str], domain: Domain | None = None) -> Problem:
+    """Read a PDDL problem file, checked against ``domain`` when given.
+
+    :raises InputError: see :func:`parse_problem_text`; also when the file cannot be read.
+    """
+    return parse_problem_text(_read(path), domain, str(path))
+
+
+def write_atomic(path: str | os.PathLike[str], text: str) -> None:
+    """Write ``text`` to ``path`` atomically: readers see the old file or the new one."""
+    target = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_domain(
+    path: str | os.PathLike[str], domain: Domain, names: NameMap | None = None
+) -> NameMap:
+    """Write ``domain`` as canonical PDDL; return the name map used (pass it to problems)."""
+    names = names if names is not None else NameMap()
+    write_atomic(path, domain_to_text(domain, names))
+    return names
+
+
+def write_problem(
+    path: str | os.PathLike[str],
+    problem: Problem,
+    domain: Domain,
+    names: NameMap | None = None,
+) -> NameMap:
+    """Write ``problem`` (for ``domain``) as canonical PDDL; return the name map used."""
+    names = names if names is not None else NameMap()
+    write_atomic(path, problem_to_text(problem, domain, names))
+    return names
