@@ -73,6 +73,8 @@ def main(
     'FILE:LINE: what is wrong'.
     """
     try:
+        for path in (domain, problem, *more_problems):
+            _check_file(path)
         from cdi_plan.planning.walk import format_record, random_walk
 
         records = random_walk(
@@ -88,6 +90,13 @@ def main(
         sys.exit(2)
     if output != "-":
         click.echo(f"wrote {count} transitions to {output}", err=True)
+
+
+def _check_file(path: str) -> None:
+    """Fail early, before importing unified-planning, on a path that is not a file."""
+    if not Path(path).is_file():
+        reason = "is a directory, not a PDDL file" if Path(path).is_dir() else "no such file"
+        raise InputError(reason, path)
 
 
 def _write(lines: Iterable[str], output: str) -> int:

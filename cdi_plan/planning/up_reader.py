@@ -2,8 +2,8 @@
 
 unified-planning 1.3's reader raises ``FileNotFoundError``, pyparsing exceptions (with a line and
 column, but without saying which file), ``SyntaxError`` with the position inside the message, and
-``UP*Error`` types. This module is the one place that converts them: the domain is parsed on its own
-first so that an error is attributed to the right file.
+``UP*Error`` types. This module is the one place that converts them: when reading fails, the
+domain is parsed on its own to attribute the error to the right file.
 """
 
 from __future__ import annotations
@@ -68,10 +68,12 @@ def read_problem(
     """
     dom, prob = check_readable(domain), check_readable(problem)
     env = env if env is not None else quiet_environment()
-    with _errors_located(dom):
-        PDDLReader(env).parse_problem(str(dom))
-    with _errors_located(prob):
+    try:
         return PDDLReader(env).parse_problem(str(dom), str(prob))
+    except Exception as exc:  # find out which file is wrong: parse the domain on its own
+        with _errors_located(dom):
+            PDDLReader(env).parse_problem(str(dom))
+        raise _convert(exc, str(prob)) from exc
 
 
 @contextmanager

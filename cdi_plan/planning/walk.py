@@ -20,12 +20,13 @@ import itertools
 import json
 import os
 import random
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Container, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 
 import unified_planning.model as up_model
 from unified_planning.engines.sequential_simulator import UPSequentialSimulator
+from unified_planning.exceptions import UPInvalidActionError
 from unified_planning.model.walkers import StateEvaluator
 
 from cdi_plan.exceptions import InputError
@@ -117,6 +118,7 @@ class _ProblemSim:
         self.sim = UPSequentialSimulator(self.problem)
         self.evaluator = StateEvaluator(self.problem)
         self.groundings = _groundings(self.problem, self.path)
+        self.literals = {a: _simple_literals(a, None) for a in self.problem.actions}
         self.objects = {o.name: _type_name(o.type) for o in self.problem.all_objects}
         self.costs = _action_costs(self.problem)
         self.fluents = _fluent_keys(self.problem, self.path)
@@ -126,13 +128,10 @@ class _ProblemSim:
         state = self.sim.get_initial_state()
         values = self.snapshot(state)
         for step in range(length):
-            chosen = self._pick(rng, state)
+            chosen = self._step(rng, state, values)
             if chosen is None:
                 return
-            action, params = chosen
-            next_state = self.sim.apply(state, action, params)
-            if next_state is None:  # applicable was checked: only a simulator bug gets here
-                return
+            action, params, next_state = chosen
             next_values = self.snapshot(next_state)
             yield WalkRecord(
                 state=values,
@@ -144,16 +143,29 @@ class _ProblemSim:
             )
             state, values = next_state, next_values
 
-    def _pick(
-        self, rng: random.Random, state: up_model.State
-    ) -> tuple[up_model.Action, tuple[up_model.FNode, ...]] | None:
+    def _step(
+        self, rng: random.Random, state: up_model.State, values: Mapping[str, Value]
+    ) -> tuple[up_model.Action, tuple[up_model.FNode, ...], up_model.State] | None:
+        """Apply a uniformly random applicable grounding; return it and the next state.
+
+        Groundings are drawn without replacement. A grounding failing one of its action's simple
+        boolean precondition literals in ``values`` is skipped (a necessary condition, checked in
+        Python); the simulator's ``apply`` decides the rest and returns ``None`` when the grounding
+        is not applicable.
+        """
         ground = self.groundings
         for j in range(len(ground)):
             r = rng.randrange(j, len(ground))
             ground[j], ground[r] = ground[r], ground[j]
-            action, params = ground[j]
-            if self.sim.is_applicable(state, action, params):
-                return action, params
+            action, params, names = ground[j]
+            if not all(_literal_holds(lit, names, values) for lit in self.literals[action]):
+                continue
+            try:
+                next_state = self.sim.apply(state, action, params)
+            except UPInvalidActionError:  # the grounding simplifies to an invalid action
+                next_state = None
+            if next_state is not None:
+                return action, params, next_state
         return None
 
     def snapshot(self, state: up_model.State) -> dict[str, Value]:
@@ -225,9 +237,10 @@ def _fluent_keys(problem: up_model.Problem, path: str) -> list[tuple[str, up_mod
     return keys
 
 
-def _groundings(
-    problem: up_model.Problem, path: str
-) -> list[tuple[up_model.Action, tuple[up_model.FNode, ...]]]:
+_Grounding = tuple[up_model.Action, tuple[up_model.FNode, ...], tuple[str, ...]]
+
+
+def _groundings(problem: up_model.Problem, path: str) -> list[_Grounding]:
     """Return every grounding of every action that its static preconditions do not rule out.
 
     A static fluent is one no action changes, so a grounding that violates a static literal in
@@ -243,7 +256,7 @@ def _groundings(
         for d in domains:
             count *= len(d)
         total += count
-        per_action.append((action, domains, _static_literals(problem, action)))
+        per_action.append((action, domains, _simple_literals(action, _static_fluents(problem))))
     if total > MAX_GROUNDINGS:
         raise InputError(
             f"{total} action groundings, more than the {MAX_GROUNDINGS} supported", path
@@ -251,9 +264,9 @@ def _groundings(
     out = []
     for action, domains, literals in per_action:
         for combo in itertools.product(*domains):
-            names = [o.name for o in combo]
+            names = tuple(str(o.name) for o in combo)
             if all(_literal_holds(lit, names, static_true) for lit in literals):
-                out.append((action, tuple(em.ObjectExp(o) for o in combo)))
+                out.append((action, tuple(em.ObjectExp(o) for o in combo), names))
     return out
 
 
@@ -275,18 +288,23 @@ def _static_true_atoms(problem: up_model.Problem) -> set[str]:
     }
 
 
-def _static_literals(problem: up_model.Problem, action: up_model.Action) -> list[_Literal]:
+def _simple_literals(action: up_model.Action, only: set[up_model.Fluent] | None) -> list[_Literal]:
+    """Return the precondition conjuncts of ``action`` that are boolean literals or equalities.
+
+    :param only: keep only literals of these fluents (equalities are always kept); all if ``None``.
+    """
     if not isinstance(action, up_model.InstantaneousAction):
         return []
-    static = _static_fluents(problem)
     index = {p.name: i for i, p in enumerate(action.parameters)}
     literals = []
     for cond in _conjuncts(action.preconditions):
         positive = not cond.is_not()
         atom = cond if positive else cond.arg(0)
-        if atom.is_fluent_exp() and atom.fluent() in static:
+        if atom.is_fluent_exp() and atom.fluent().type.is_bool_type():
+            if only is not None and atom.fluent() not in only:
+                continue
             name = str(atom.fluent().name)
-        elif atom.is_equals():
+        elif atom.is_equals() and all(a.type.is_user_type() for a in atom.args):
             name = "="
         else:
             continue
@@ -312,12 +330,12 @@ def _term(arg: up_model.FNode, index: Mapping[str, int]) -> _Term | None:
     return None
 
 
-def _literal_holds(literal: _Literal, names: Sequence[str], static_true: set[str]) -> bool:
+def _literal_holds(literal: _Literal, names: Sequence[str], true_atoms: Container[str]) -> bool:
     positive, name, terms = literal
     args = [names[t] if isinstance(t, int) else t for t in terms]
     if name == "=":
         return (args[0] == args[1]) == positive
-    return (("(" + " ".join([name, *args]) + ")") in static_true) == positive
+    return (("(" + " ".join([name, *args]) + ")") in true_atoms) == positive
 
 
 def _action_costs(problem: up_model.Problem) -> dict[up_model.Action, up_model.FNode]:
