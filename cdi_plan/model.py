@@ -60,7 +60,8 @@ def is_variable(term: str) -> bool:
     return term.startswith("?")
 
 
-_ATOM_CACHE: dict[str, Atom] = {}
+PARSED_ATOMS: dict[str, Atom] = {}
+"""Every atom text :func:`parse_atom` accepted, with its atom (read it, never write it)."""
 
 
 def parse_atom(text: str) -> Atom:
@@ -70,15 +71,15 @@ def parse_atom(text: str) -> Atom:
 
     :raises InputError: the text is not an atom.
     """
-    atom = _ATOM_CACHE.get(text)
+    atom = PARSED_ATOMS.get(text)
     if atom is not None:
         return atom
     atom = parse_lifted_atom(text)
     variables = [a for a in atom.args if is_variable(a)]
     if variables:
         raise InputError(f"{text!r} is not ground: {variables[0]!r} is a variable")
-    if len(_ATOM_CACHE) < 1_000_000:
-        _ATOM_CACHE[text] = atom
+    if len(PARSED_ATOMS) < 1_000_000:
+        PARSED_ATOMS[text] = atom
     return atom
 
 

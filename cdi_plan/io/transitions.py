@@ -14,12 +14,13 @@ from fractions import Fraction
 from typing import IO, Any
 
 from cdi_plan.exceptions import InputError
-from cdi_plan.model import Atom, FluentMap, Number, State, Transition, parse_atom
+from cdi_plan.model import PARSED_ATOMS as _ATOMS
+from cdi_plan.model import EMPTY_FLUENTS, Atom, FluentMap, Number, State, Transition, parse_atom
 
 __all__ = ["Record", "iter_records", "transition_to_json"]
 
 KEYS = ("state", "next_state", "action", "objects", "cost", "episode", "success")
-_STATE_CACHE_LIMIT = 500_000
+_STATE_CACHE_LIMIT = 20_000
 
 
 @dataclass(frozen=True, slots=True)
@@ -81,6 +82,13 @@ class _Parser:
                     raise InputError(f"{key!r}: a list state holds atom strings, not {item!r}")
                 facts.append(_atom(item, key))
         elif isinstance(value, dict):
+            try:  # fast path: atoms seen before, boolean values
+                facts = [_ATOMS[k] for k, v in value.items() if v is True]
+                if len(facts) == len(value):
+                    return self._interned(frozenset(facts), EMPTY_FLUENTS)
+            except KeyError:
+                pass
+            facts = []
             for text, v in value.items():
                 atom = _atom(text, key)
                 if v is True:
@@ -96,13 +104,16 @@ class _Parser:
                     )
         else:
             raise InputError(f"{key!r} must be an object mapping atoms to values, or a list")
-        fmap = FluentMap(fluents)
-        cache_key = (frozenset(facts), fmap)
+        return self._interned(frozenset(facts), FluentMap(fluents) if fluents else EMPTY_FLUENTS)
+
+    def _interned(self, facts: frozenset[Atom], fluents: FluentMap) -> State:
+        cache_key = (facts, fluents)
         state = self._states.get(cache_key)
         if state is None:
             state = State(*cache_key)
-            if len(self._states) < _STATE_CACHE_LIMIT:
-                self._states[cache_key] = state
+            if len(self._states) >= _STATE_CACHE_LIMIT:
+                self._states.clear()  # recent states only: memory stays bounded
+            self._states[cache_key] = state
         return state
 
 

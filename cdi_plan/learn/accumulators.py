@@ -21,13 +21,15 @@ from __future__ import annotations
 import itertools
 from dataclasses import dataclass, field
 
+from cdi_plan.learn.codec import AtomIndex
 from cdi_plan.learn.lifting import Lifter, variable
 from cdi_plan.model import Atom, Number, State
 
 __all__ = ["Accumulator", "Observation"]
 
-Observation = tuple[tuple[str, ...], State, State]
-"""``(objects bound to the parameters, pre-state, post-state)``."""
+Observation = tuple[tuple[str, ...], int, int]
+"""``(objects bound to the parameters, pre-state mask, post-state mask)`` (see
+:class:`~cdi_plan.learn.codec.AtomIndex`)."""
 
 
 @dataclass(slots=True)
@@ -55,6 +57,7 @@ class Accumulator:
     :ivar arity: the number of parameters.
     :ivar predicates: arity of every predicate seen so far (shared with the learner), for
         negative candidates.
+    :ivar index: the atom index the observations are encoded with (shared with the learner).
     :ivar negative: whether to learn negative preconditions.
     :ivar all_constants: treat every object as a constant (grounded operators).
     :ivar constants: non-parameter objects allowed in lifted atoms.
@@ -63,6 +66,7 @@ class Accumulator:
     name: str
     arity: int
     predicates: dict[str, int] = field(default_factory=dict)
+    index: AtomIndex = field(default_factory=AtomIndex)
     negative: bool = False
     all_constants: bool = False
     constants: set[str] = field(default_factory=set)
@@ -87,25 +91,29 @@ class Accumulator:
         """Return the internal parameter variables."""
         return tuple(variable(i) for i in range(self.arity))
 
-    def lifter(self, args: tuple[str, ...], *states: State) -> Lifter:
-        """Return the lifter of one grounding (every object of ``states`` if all are constants)."""
+    def lifter(self, args: tuple[str, ...], *facts: frozenset[Atom]) -> Lifter:
+        """Return the lifter of one grounding (every object of ``facts`` if all are constants)."""
         constants: set[str] = set(self.constants)
         if self.all_constants:
-            for state in states:
-                constants |= state.objects()
+            for atoms in facts:
+                constants.update(o for a in atoms for o in a.args)
         return Lifter(args, constants)
+
+    def _decoded(self, obs: Observation) -> tuple[Lifter, State, State]:
+        s, s2 = (State(self.index.decode(m)) for m in obs[1:])
+        return self.lifter(obs[0], s.facts, s2.facts), s, s2
 
     def observe(self, args: tuple[str, ...], s: State, s2: State, cost: Number | None) -> None:
         """Add one successful transition of this operator."""
         self.support += 1
         self.costs.add(cost)
-        obs = (args, s, s2)
+        obs = (args, self.index.encode_state(s), self.index.encode_state(s2))
         if obs in self.observations:
             return
         self.observations.add(obs)
         for objs, arg in zip(self.param_objects, args, strict=True):
             objs.add(arg)
-        lifter = self.lifter(args, s, s2)
+        lifter = self.lifter(args, s.facts, s2.facts)
         missing = {o for a in s2.facts ^ s.facts for o in a.args if o not in args} - self.constants
         if missing and not self.all_constants:
             self.constants |= missing
@@ -162,11 +170,13 @@ class Accumulator:
         for d in fresh:
             self.del_explained.add(d)
             for past in self.observations:
-                if (
-                    past is not obs
-                    and self.lifter(past[0], past[1], past[2]).ground(d) in past[2].facts
-                ):
+                if past is not obs and self._holds_after(d, past):
                     self._conflict(d, past)
+
+    def _holds_after(self, d: Atom, obs: Observation) -> bool:
+        """Return whether the grounding of ``d`` is true in the post-state of ``obs``."""
+        ground = d if self.all_constants else Lifter(obs[0]).ground(d)
+        return self.index.holds(obs[2], ground)
 
     def _conflict(self, d: Atom, obs: Observation) -> None:
         """Record that deleting ``d`` contradicts ``obs`` unless an add effect restores it.
@@ -174,7 +184,7 @@ class Accumulator:
         The lifted atoms that could restore it are intersected over all such observations; when
         none is left, ``d`` cannot be a delete effect.
         """
-        lifter = self.lifter(*obs)
+        lifter = self._decoded(obs)[0] if self.all_constants else Lifter(obs[0], self.constants)
         options = {a for a in lifter.lift(lifter.ground(d)) if a != d}
         old = self.del_rescuers.get(d)
         rescuers = options if old is None else old & options
@@ -188,9 +198,9 @@ class Accumulator:
         self.add_explained, self.del_explained, self.del_banned = set(), set(), set()
         self.del_rescuers = {}
         for obs in self.observations:
-            lifter = self.lifter(*obs)
-            self._filter(lifter, obs[1], obs[2])
-            self._explain(lifter, obs[1], obs[2], obs)
+            lifter, s, s2 = self._decoded(obs)
+            self._filter(lifter, s, s2)
+            self._explain(lifter, s, s2, obs)
 
     # -- results ----------------------------------------------------------------------------
 
@@ -222,8 +232,9 @@ class Accumulator:
     def unexplained(self) -> list[str]:
         """Describe the observations the learned effects do not reproduce (non-STRIPS data)."""
         (add, delete), out = self.effects(), []
-        for args, s, s2 in sorted(self.observations, key=lambda o: o[0]):
-            lifter = self.lifter(args, s, s2)
+        for obs in sorted(self.observations):
+            lifter, s, s2 = self._decoded(obs)
+            args = obs[0]
             predicted = (s.facts - {lifter.ground(d) for d in delete}) | {
                 lifter.ground(a) for a in add
             }

@@ -22,6 +22,7 @@ from typing import Literal
 from cdi_plan.domain import OBJECT, Domain, Operator
 from cdi_plan.exceptions import InputError
 from cdi_plan.learn.accumulators import Accumulator
+from cdi_plan.learn.codec import AtomIndex
 from cdi_plan.learn.constraints import constrain
 from cdi_plan.learn.lifting import CanonicalEffect, canonical_effect
 from cdi_plan.learn.naming import effect_names, readable_variables
@@ -56,6 +57,7 @@ class OperatorLearner:
         self.vocabulary = Vocabulary()
         self._arities: dict[str, int] = {}  # predicate -> arity, shared with accumulators
         self._action_arities: dict[str, int] = {}
+        self._index = AtomIndex()
         self._labelled: dict[str, Accumulator] = {}
         self._effects: dict[CanonicalEffect, Accumulator] = {}
         self._grounded: dict[Atom, Accumulator] = {}
@@ -97,16 +99,15 @@ class OperatorLearner:
             self._add_effects(t)
 
     def _observe_states(self, t: Transition) -> None:
-        before = len(self._arities)
+        fresh: dict[str, int] = {}
         for s in (t.state, t.next_state):
-            self.vocabulary.observe(s)
-            for atom in s.facts:
-                if atom.name not in self._arities:
-                    self._arities[atom.name] = atom.arity
-        if len(self._arities) != before and self.config.negative_preconditions:
-            fresh = dict(list(self._arities.items())[before:])
-            for acc in self._accumulators():
-                acc.seed_negative(fresh)
+            for atom in self.vocabulary.observe(s):
+                fresh[atom.name] = atom.arity
+        if fresh:
+            if self.config.negative_preconditions:
+                for acc in self._accumulators():
+                    acc.seed_negative(fresh)
+            self._arities.update(fresh)
 
     def _add_failure(self, t: Transition) -> None:
         if t.action is None:
@@ -166,6 +167,7 @@ class OperatorLearner:
             name,
             arity,
             predicates=self._arities,
+            index=self._index,
             negative=self.config.negative_preconditions and not all_constants,
             all_constants=all_constants,
         )

@@ -15,6 +15,8 @@ from cdi_plan.model import Atom, State
 
 __all__ = ["Vocabulary"]
 
+_RECENT_STATES = 20_000
+
 
 class Vocabulary:
     """Object types and symbol signatures, grown one state at a time.
@@ -28,6 +30,7 @@ class Vocabulary:
         # kind -> symbol -> one set of objects per argument position
         self._positions: dict[str, dict[str, list[set[str]]]] = {"predicate": {}, "function": {}}
         self._seen_states: set[State] = set()
+        self._seen_atoms: set[Atom] = set()  # ground atoms already recorded
 
     def declare_objects(self, objects: Mapping[str, str]) -> None:
         """Record object types (the most specific type of each object).
@@ -46,19 +49,30 @@ class Vocabulary:
         """Return the declared type of ``obj`` (``object`` when undeclared)."""
         return self.object_types.get(obj, OBJECT)
 
-    def observe(self, state: State) -> None:
+    def observe(self, state: State) -> list[Atom]:
         """Check and record the atoms of ``state``.
 
+        :return: the atoms whose predicate was never seen before.
         :raises InputError: an atom conflicts with an earlier one.
         """
         if state in self._seen_states:
-            return
+            return []
+        fresh: list[Atom] = []
+        seen = self._seen_atoms
         for atom in state.facts:
-            self._record("predicate", atom)
+            if atom not in seen:
+                if atom.name not in self._positions["predicate"]:
+                    fresh.append(atom)
+                self._record("predicate", atom)
+                seen.add(atom)
         for fluent in state.fluents:
-            self._record("function", fluent)
-        if len(self._seen_states) < 200_000:
-            self._seen_states.add(state)
+            if fluent not in seen:
+                self._record("function", fluent)
+                seen.add(fluent)
+        if len(self._seen_states) >= _RECENT_STATES:
+            self._seen_states.clear()  # a cache of recent states: memory stays bounded
+        self._seen_states.add(state)
+        return fresh
 
     def _record(self, kind: str, atom: Atom) -> None:
         other = "function" if kind == "predicate" else "predicate"

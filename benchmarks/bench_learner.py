@@ -1,0 +1,125 @@
+"""Learning throughput and peak memory of ``cdi-learn-ops``'s pipeline (file read included).
+
+Generates blocksworld random walks (``--blocks`` blocks, a fresh random tower layout every 50
+steps, so that most states are distinct: the worst case for memory), writes them as JSONL, then
+runs the reader + incremental learner + PDDL output in a fresh process per size and reports
+transitions/s and peak RSS. Usage::
+
+    python benchmarks/bench_learner.py --sizes 1000 10000 100000 1000000
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import random
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def _state(towers: list[list[str]], holding: str | None) -> dict[str, bool]:
+    facts = {"(handempty)": True} if holding is None else {f"(holding {holding})": True}
+    for tower in towers:
+        facts[f"(ontable {tower[0]})"] = True
+        facts[f"(clear {tower[-1]})"] = True
+        for below, above in zip(tower, tower[1:], strict=False):
+            facts[f"(on {above} {below})"] = True
+    return facts
+
+
+def _random_layout(rng: random.Random, blocks: list[str]) -> list[list[str]]:
+    order = blocks[:]
+    rng.shuffle(order)
+    towers: list[list[str]] = []
+    for b in order:
+        if towers and rng.random() < 0.6:
+            rng.choice(towers).append(b)
+        else:
+            towers.append([b])
+    return towers
+
+
+def _step(rng: random.Random, towers: list[list[str]], holding: str | None):
+    if holding is None:
+        tower = rng.choice(towers)
+        block = tower.pop()
+        action = f"(pick_up {block})" if not tower else f"(unstack {block} {tower[-1]})"
+        if not tower:
+            towers.remove(tower)
+        return action, block
+    if towers and rng.random() < 0.7:
+        tower = rng.choice(towers)
+        action = f"(stack {holding} {tower[-1]})"
+        tower.append(holding)
+    else:
+        action = f"(put_down {holding})"
+        towers.append([holding])
+    return action, None
+
+
+def generate(path: Path, n: int, blocks: int, seed: int = 0) -> None:
+    rng = random.Random(seed)
+    names = [f"b{i}" for i in range(blocks)]
+    objects = json.dumps({b: "block" for b in names})
+    with open(path, "w") as f:
+        towers, holding = _random_layout(rng, names), None
+        for i in range(n):
+            if i % 50 == 0:
+                towers, holding = _random_layout(rng, names), None
+            before = json.dumps(_state(towers, holding))
+            action, holding = _step(rng, towers, holding)
+            after = json.dumps(_state(towers, holding))
+            extra = f', "objects": {objects}' if i % 50 == 0 else ""
+            f.write(f'{{"state": {before}, "next_state": {after}, "action": "{action}"{extra}}}\n')
+
+
+CHILD = """
+import resource, sys, time
+t0 = time.perf_counter()
+from cdi_plan.io.transitions import iter_records
+from cdi_plan.learn import OperatorLearner
+from cdi_plan.pddl_build import domain_to_text
+learner = OperatorLearner()
+with open(sys.argv[1]) as f:
+    for r in iter_records(f, sys.argv[1]):
+        learner.declare_objects(r.objects)
+        learner.add(r.transition)
+text = domain_to_text(learner.domain())
+dt = time.perf_counter() - t0
+print(dt, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, len(learner.domain().operators))
+"""
+
+
+def measure(path: Path) -> tuple[float, int, int]:
+    out = subprocess.run(
+        [sys.executable, "-c", CHILD, str(path)], check=True, capture_output=True, text=True
+    ).stdout.split()
+    return float(out[0]), int(out[1]), int(out[2])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--sizes", type=int, nargs="+", default=[1000, 10000, 100000])
+    parser.add_argument("--blocks", type=int, default=8)
+    args = parser.parse_args()
+    print(f"blocksworld, {args.blocks} blocks, labelled mode; time includes the JSONL read")
+    print(f"{'transitions':>12} {'MB file':>8} {'seconds':>8} {'trans/s':>9} {'peak MB':>8} ops")
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in args.sizes:
+            path = Path(tmp) / f"bw-{n}.jsonl"
+            generate(path, n, args.blocks)
+            seconds, rss_kb, ops = measure(path)
+            size_mb = path.stat().st_size / 1e6
+            print(
+                f"{n:>12} {size_mb:>8.1f} {seconds:>8.2f} {n / seconds:>9.0f} "
+                f"{rss_kb / 1024:>8.0f} {ops}"
+            )
+            path.unlink()
+
+
+if __name__ == "__main__":
+    main()
