@@ -1,9 +1,9 @@
 """The detector ``d``: observation vector -> symbolic :class:`~cdi_plan.model.State`.
 
 Predicates and fluents use the vocabulary of ``domains/pickplace.pddl``. Objects: ``gripper``,
-``can``, the locations ``pick`` and ``drop``, and, when the world has them, ``door``, ``lock`` and
-``switch``. Facts about the can (and distances to it) exist only while the light is on. See
-``docs/worlds.md`` for the table of predicates and thresholds.
+``can``, the locations ``pick_bin`` and ``drop_bin``, and, when the world has them, ``door``,
+``lock`` and ``switch``. Facts about the can (and distances to it) exist only while the light is
+on. See ``docs/worlds.md`` for the table of predicates and thresholds.
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ _NEAR = Atom("near", (_G, _CAN))
 _LOCKED = Atom("locked", (_DOOR,))
 _OPEN = Atom("open", (_DOOR,))
 _LIGHT = Atom("light_on")
-_LOCATIONS = ("pick", "drop")
+_LOCATIONS = ("pick_bin", "drop_bin")
 _AT = {loc: Atom("at", (_CAN, loc)) for loc in _LOCATIONS}
 _AT_GRIPPER = {loc: Atom("at_gripper", (_G, loc)) for loc in _LOCATIONS}
 
@@ -108,7 +108,7 @@ class Detector:
         return facts
 
     def _bin(self, o: list[float], loc: str) -> tuple[float, float, float, float]:
-        i = _idx(f"{loc}_bin")
+        i = _idx(loc)
         floor = o[i + 2]
         return o[i], o[i + 1], floor, floor + self.world.wall_height
 
@@ -149,8 +149,8 @@ class Detector:
             grasp = (c[0], c[1], c[2] - 0.5 * w.can_height + w.grasp_height)
             raw[Atom("height", (_CAN,))] = c[2] - 0.5 * w.can_height
             raw[Atom("distance", (_G, _CAN))] = math.dist(g, grasp)
-            bx, by, _, rim = self._bin(o, "drop")
-            raw[Atom("distance", (_CAN, "drop"))] = math.dist(c, (bx, by, rim))
+            bx, by, _, rim = self._bin(o, "drop_bin")
+            raw[Atom("distance", (_CAN, "drop_bin"))] = math.dist(c, (bx, by, rim))
         for zone, name in (("lock", "lock"), ("switch", "switch")):
             if o[_idx(f"{zone}_present")] > 0.5:
                 i = _idx(f"{zone}_zone")

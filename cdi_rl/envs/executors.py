@@ -118,7 +118,7 @@ class PlanResult:
     """The outcome of running executors one after another.
 
     :ivar results: one result per executor run, up to and including the first failure.
-    :ivar goal_reached: whether the final state satisfies the task goal ``at(can,drop)``.
+    :ivar goal_reached: whether the final state satisfies the task goal ``at(can,drop_bin)``.
     """
 
     results: tuple[ExecutionResult, ...]
@@ -140,7 +140,7 @@ class PlanResult:
         return sum(r.steps for r in self.results)
 
 
-GOAL = Atom("at", ("can", "drop"))
+GOAL = Atom("at", ("can", "drop_bin"))
 """The task's goal atom."""
 
 

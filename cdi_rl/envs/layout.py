@@ -66,10 +66,6 @@ class WorldConfig:
     max_episode_steps: int = 200
     """Horizon used by :func:`cdi_rl.envs.make_tabletop` (a truncation, not a termination)."""
 
-    def bin_center(self, location: str) -> tuple[float, float]:
-        """Return the centre of bin ``location`` (``"pick"`` or ``"drop"``)."""
-        return self.pick_center if location == "pick" else self.drop_center
-
 
 @dataclass(frozen=True, slots=True)
 class Zone:

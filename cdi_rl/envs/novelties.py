@@ -156,7 +156,7 @@ class LightOff(Novelty):
     summary: ClassVar[str] = (
         "the light is off: the can's pose and every distance to it vanish from the observation "
         "and the detector until the gripper visits the switch, so reach_pick cannot start "
-        "(its precondition at(can,pick) is not perceived)"
+        "(its precondition at(can,pick_bin) is not perceived)"
     )
 
     def apply(self, layout: Layout, cfg: WorldConfig, rng: np.random.Generator) -> None:

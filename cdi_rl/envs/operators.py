@@ -38,7 +38,7 @@ class Condition:
 
 
 def condition(positive: Iterable[str] = (), negative: Iterable[str] = ()) -> Condition:
-    """Build a :class:`Condition` from atom strings such as ``"at(can,pick)"``."""
+    """Build a :class:`Condition` from atom strings such as ``"at(can,pick_bin)"``."""
     return Condition(
         frozenset(parse_atom(a) for a in positive), frozenset(parse_atom(a) for a in negative)
     )
@@ -48,7 +48,7 @@ def condition(positive: Iterable[str] = (), negative: Iterable[str] = ()) -> Con
 class GroundOperator:
     """A grounded STRIPS operator with negative preconditions.
 
-    :ivar action: the grounded action, e.g. ``(pick gripper can pick)``.
+    :ivar action: the grounded action, e.g. ``(pick gripper can pick_bin)``.
     :ivar precondition: what must hold before.
     :ivar add: atoms made true.
     :ivar delete: atoms made false.
@@ -91,31 +91,31 @@ BASE_OPERATORS: dict[str, GroundOperator] = {
     op.name: op
     for op in (
         _op(
-            "reach_pick(gripper,can,pick)",
-            "at(can,pick) gripper_open(gripper)",
+            "reach_pick(gripper,can,pick_bin)",
+            "at(can,pick_bin) gripper_open(gripper)",
             "grasped(can)",
-            "at_gripper(gripper,pick) near(gripper,can)",
+            "at_gripper(gripper,pick_bin) near(gripper,can)",
             "",
         ),
         _op(
-            "pick(gripper,can,pick)",
-            "at_gripper(gripper,pick) near(gripper,can) at(can,pick) gripper_open(gripper)",
+            "pick(gripper,can,pick_bin)",
+            "at_gripper(gripper,pick_bin) near(gripper,can) at(can,pick_bin) gripper_open(gripper)",
             "grasped(can)",
             "grasped(can)",
-            "at(can,pick) gripper_open(gripper)",
+            "at(can,pick_bin) gripper_open(gripper)",
         ),
         _op(
-            "reach_drop(gripper,can,pick,drop)",
-            "at_gripper(gripper,pick) grasped(can)",
+            "reach_drop(gripper,can,pick_bin,drop_bin)",
+            "at_gripper(gripper,pick_bin) grasped(can)",
             "",
-            "at_gripper(gripper,drop)",
-            "at_gripper(gripper,pick)",
+            "at_gripper(gripper,drop_bin)",
+            "at_gripper(gripper,pick_bin)",
         ),
         _op(
-            "drop(gripper,can,drop)",
-            "at_gripper(gripper,drop) grasped(can)",
+            "drop(gripper,can,drop_bin)",
+            "at_gripper(gripper,drop_bin) grasped(can)",
             "",
-            "at(can,drop) gripper_open(gripper)",
+            "at(can,drop_bin) gripper_open(gripper)",
             "grasped(can) near(gripper,can)",
         ),
     )
@@ -123,4 +123,4 @@ BASE_OPERATORS: dict[str, GroundOperator] = {
 """The four base operators grounded on the one can and the two bins, by name."""
 
 BASE_PLAN: tuple[str, ...] = ("reach_pick", "pick", "reach_drop", "drop")
-"""The plan that solves the base task ``at(can,drop)`` from the initial state."""
+"""The plan that solves the base task ``at(can,drop_bin)`` from the initial state."""

@@ -17,29 +17,52 @@ import gymnasium as gym
 import numpy as np
 
 from cdi_plan.exceptions import InputError
-from cdi_plan.model import Atom, State
+from cdi_plan.model import Atom, Number, State
 from cdi_rl.envs.detector import Detector
 
-__all__ = ["OBJECT_TYPES", "TransitionRecorder", "state_to_json"]
+__all__ = ["OBJECT_TYPES", "TransitionRecorder", "number_text", "state_to_json"]
 
 OBJECT_TYPES: dict[str, str] = {
-    "gripper": "gripper",
+    "gripper": "arm",
     "can": "item",
-    "pick": "location",
-    "drop": "location",
-    "door": "door",
+    "pick_bin": "location",
+    "drop_bin": "location",
+    "door": "doorway",
     "lock": "zone",
     "switch": "zone",
 }
 """The PDDL type of each object the tabletop detector names."""
 
 
-def state_to_json(state: State) -> dict[str, Any]:
-    """Return ``state`` as a transition-file object: true atoms and fluent values."""
-    out: dict[str, Any] = {str(a): True for a in sorted(state.facts)}
-    for fluent, value in sorted(state.fluents.items()):
-        out[str(fluent)] = value if isinstance(value, int) else float(value)
-    return out
+def number_text(value: Number) -> str:
+    """Return the exact JSON text of ``value`` as ``docs/transitions.md`` asks.
+
+    Integers as integers, fractions whose denominator has only the factors 2 and 5 as their exact
+    decimal expansion, any other fraction as the shortest round-tripping double.
+    """
+    if isinstance(value, int):
+        return str(value)
+    if value.denominator == 1:
+        return str(value.numerator)
+    den, twos, fives = value.denominator, 0, 0
+    while den % 2 == 0:
+        den, twos = den // 2, twos + 1
+    while den % 5 == 0:
+        den, fives = den // 5, fives + 1
+    if den != 1:
+        return repr(float(value))
+    places = max(twos, fives)
+    scaled = abs(value.numerator) * (10**places // value.denominator)
+    digits = str(scaled).rjust(places + 1, "0")
+    sign = "-" if value < 0 else ""
+    return f"{sign}{digits[:-places]}.{digits[-places:]}"
+
+
+def state_to_json(state: State) -> str:
+    """Return ``state`` as the JSON text of a transition-file state: true atoms, fluent values."""
+    parts = [f"{json.dumps(str(a))}:true" for a in sorted(state.facts)]
+    parts += [f"{json.dumps(str(f))}:{number_text(v)}" for f, v in sorted(state.fluents.items())]
+    return "{" + ",".join(parts) + "}"
 
 
 class TransitionRecorder(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray]):
@@ -60,7 +83,7 @@ class TransitionRecorder(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndar
         detector: Detector | None = None,
         *,
         on: Literal["facts", "state"] = "facts",
-        episode_prefix: str = "ep",
+        episode_prefix: str = "",
     ) -> None:
         super().__init__(env)
         if on not in ("facts", "state"):
@@ -139,17 +162,19 @@ class TransitionRecorder(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndar
         return a.facts != b.facts if self._on == "facts" else a != b
 
     def _write(self, s: State, s2: State, cost: int, action: Atom | None, success: bool) -> None:
-        line: dict[str, Any] = {"state": state_to_json(s), "next_state": state_to_json(s2)}
+        extra: dict[str, Any] = {}
         if action is not None:
-            line["action"] = str(action)
+            extra["action"] = str(action)
         if cost > 0:
-            line["cost"] = cost
-        line["episode"] = self.episode
+            extra["cost"] = cost
+        extra["episode"] = self.episode
         if not success:
-            line["success"] = False
+            extra["success"] = False
         if not self._objects_written:
             names = sorted(s.objects() | s2.objects())
-            line["objects"] = {n: OBJECT_TYPES.get(n, "object") for n in names}
+            extra["objects"] = {n: OBJECT_TYPES.get(n, "object") for n in names}
             self._objects_written = True
-        self._out.write(json.dumps(line, separators=(",", ":")) + "\n")
+        rest = json.dumps(extra, separators=(",", ":"))[1:]
+        head = f'{{"state":{state_to_json(s)},"next_state":{state_to_json(s2)},'
+        self._out.write(head + rest + "\n")
         self.lines_written += 1

@@ -17,6 +17,7 @@ from typing import Any, SupportsFloat
 import gymnasium as gym
 import numpy as np
 
+from cdi_plan.exceptions import InputError
 from cdi_rl.envs.geometry import BodyPart, Scene, body_collides, panel_hits, support_height
 from cdi_rl.envs.layout import Layout, WorldConfig, build_scene, sample_layout
 from cdi_rl.envs.novelties import Novelty, resolve_novelties
@@ -82,8 +83,16 @@ class TabletopEnv(gym.Env[np.ndarray, np.ndarray]):
     def step(
         self, action: np.ndarray
     ) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
-        """Move, trigger zones, open or close the gripper; reward 1 once the can is in the bin."""
-        ax, ay, az, ag = action.tolist() if isinstance(action, np.ndarray) else action
+        """Move, trigger zones, open or close the gripper; reward 1 once the can is in the bin.
+
+        :raises InputError: the action is not 4 numbers or holds a NaN.
+        """
+        values = action.tolist() if isinstance(action, np.ndarray) else list(action)
+        if len(values) != 4:
+            raise InputError(f"an action is 4 numbers (dx, dy, dz, grip), got {action!r}")
+        ax, ay, az, ag = values
+        if ax != ax or ay != ay or az != az or ag != ag:  # NaN is the one value unequal to itself
+            raise InputError(f"an action may not hold NaN, got {action!r}")
         s = self.config.max_step
         self._move(_unit(ax) * s, _unit(ay) * s, _unit(az) * s)
         self._trigger_zones()
@@ -121,6 +130,16 @@ class TabletopEnv(gym.Env[np.ndarray, np.ndarray]):
     def gripper_position(self) -> tuple[float, float, float]:
         """Return the gripper's position."""
         return (self._g[0], self._g[1], self._g[2])
+
+    @property
+    def locked(self) -> bool:
+        """Return whether the door is locked (``False`` without a door)."""
+        return self._locked
+
+    @property
+    def light_on(self) -> bool:
+        """Return whether the light is on."""
+        return self._light
 
     @property
     def door_angle(self) -> float:

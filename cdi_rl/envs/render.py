@@ -1,0 +1,125 @@
+"""Pictures of the tabletop world: a top view and a side view, saved with matplotlib.
+
+Needs matplotlib (``pip install 'cdi[rl]'``). Uses matplotlib's object API with the Agg canvas:
+no pyplot, no global backend change.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from cdi_rl.envs.geometry import Box
+from cdi_rl.envs.tabletop import TabletopEnv
+
+__all__ = ["render_world"]
+
+_WALL, _CAN, _GRIPPER, _POLE, _DOOR = "#8d6e63", "#d32f2f", "#1565c0", "#424242", "#6d4c41"
+
+
+def _require_matplotlib() -> Any:
+    try:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+    except ImportError as e:
+        raise ImportError(
+            "rendering the world needs matplotlib: pip install 'cdi[rl]' (or matplotlib)"
+        ) from e
+    return Figure, FigureCanvasAgg
+
+
+def render_world(
+    env: TabletopEnv,
+    path: str | Path,
+    trail: Sequence[tuple[float, float, float]] = (),
+    title: str | None = None,
+) -> Path:
+    """Save a top view (x-y) and a side view (x-z) of ``env``'s current state to ``path``.
+
+    :param trail: gripper positions to draw as a path (e.g. the episode so far).
+    :param title: a title; the novelty's name when omitted.
+    :returns: the path written (its suffix picks the format: ``.png``, ``.svg``, ``.pdf``).
+    :raises ImportError: matplotlib is not installed.
+    """
+    figure_cls, canvas_cls = _require_matplotlib()
+    from matplotlib.patches import Circle, Rectangle
+
+    fig = figure_cls(figsize=(11, 4.2))
+    canvas_cls(fig)
+    top, side = fig.subplots(1, 2)
+    cfg = env.config
+    for ax, (i, j), name in ((top, (0, 1), "top view (x, y)"), (side, (0, 2), "side view (x, z)")):
+        for box in env.scene.boxes:
+            ax.add_patch(_box_patch(Rectangle, box, i, j))
+        for c in env.scene.cylinders:
+            if i == 0 and j == 1:
+                ax.add_patch(Circle((c.x, c.y), c.r, color=_POLE, alpha=0.8))
+            else:
+                ax.add_patch(Rectangle((c.x - c.r, c.z0), 2 * c.r, c.z1 - c.z0, color=_POLE))
+        _draw_zones(ax, env, i, j, Rectangle)
+        _draw_door(ax, env, i, j)
+        _draw_can(ax, env, i, j, Rectangle, Circle)
+        if trail:
+            ax.plot([p[i] for p in trail], [p[j] for p in trail], "-", color=_GRIPPER, lw=0.8)
+        g = env.gripper_position
+        ax.plot([g[i]], [g[j]], marker="v" if j == 2 else "o", color=_GRIPPER, ms=8)
+        ax.set_xlim(cfg.x_range[0] - 0.03, cfg.x_range[1] + 0.03)
+        ax.set_ylim(*((cfg.y_range[0] - 0.03, cfg.y_range[1] + 0.03) if j == 1 else (0, cfg.z_max)))
+        ax.set_aspect("equal")
+        ax.set_title(name, fontsize=9)
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)" if j == 1 else "z (m)")
+    fig.suptitle(title if title is not None else f"tabletop world: {env.novelty_name}")
+    fig.tight_layout()
+    out = Path(path)
+    fig.savefig(out, dpi=110)
+    return out
+
+
+def _box_patch(rect: Any, b: Box, i: int, j: int) -> Any:
+    lo = (b.x0, b.y0, b.z0)
+    hi = (b.x1, b.y1, b.z1)
+    top_view = j == 1
+    alpha = 0.35 if top_view and b.z1 > 0.45 else 0.8
+    return rect((lo[i], lo[j]), hi[i] - lo[i], hi[j] - lo[j], color=_WALL, alpha=alpha, lw=0)
+
+
+def _draw_zones(ax: Any, env: TabletopEnv, i: int, j: int, rect: Any) -> None:
+    lay = env.layout
+    states = (("lock", lay.lock_zone, not env.locked), ("switch", lay.switch_zone, env.light_on))
+    for label, zone, done in states:
+        if zone is None:
+            continue
+        c = (zone.x, zone.y, zone.z)
+        color = "#2e7d32" if done else "#f9a825"
+        ax.add_patch(rect((c[i] - zone.half, c[j] - zone.half), 2 * zone.half, 2 * zone.half,
+                          color=color, alpha=0.5))  # fmt: skip
+        ax.annotate(label, (c[i], c[j] + zone.half + 0.01), ha="center", fontsize=7)
+
+
+def _draw_door(ax: Any, env: TabletopEnv, i: int, j: int) -> None:
+    door = env.layout.door
+    if door is None:
+        return
+    tx, ty = door.tip(env.door_angle)
+    if j == 1:
+        ax.plot([door.hinge_x, tx], [door.hinge_y, ty], "-", color=_DOOR, lw=3)
+    else:  # the leaf seen from the side: from the hinge to its tip, full height
+        ax.fill_between([door.hinge_x, tx], door.z0, door.z1, color=_DOOR, alpha=0.4)
+    state = "locked" if env.locked else "unlocked"
+    ax.annotate(f"door ({state})", (door.hinge_x, door.hinge_y if j == 1 else 0.45), fontsize=7)
+
+
+def _draw_can(ax: Any, env: TabletopEnv, i: int, j: int, rect: Any, circle: Any) -> None:
+    cfg = env.config
+    c = env.can_position
+    dark = not env.light_on
+    style = {"color": _CAN, "alpha": 0.35 if dark else 0.9}
+    if j == 1:
+        ax.add_patch(circle((c[0], c[1]), cfg.can_radius, **style))
+    else:
+        h = cfg.can_height
+        ax.add_patch(rect((c[0] - cfg.can_radius, c[2] - h / 2), 2 * cfg.can_radius, h, **style))
+    if dark:
+        ax.annotate("can (unseen: light off)", (c[i], c[j] + 0.05), ha="center", fontsize=7)
