@@ -89,3 +89,7 @@ def _lines(stream: IO[str]) -> Iterator[str]:
         for line in stream:
             yield line
             bar.update(len(line))
+
+
+if __name__ == "__main__":
+    main()

@@ -30,7 +30,8 @@ class Vocabulary:
         # kind -> symbol -> one set of objects per argument position
         self._positions: dict[str, dict[str, list[set[str]]]] = {"predicate": {}, "function": {}}
         self._seen_states: set[State] = set()
-        self._seen_atoms: set[Atom] = set()  # ground atoms already recorded
+        self._seen_atoms: set[Atom] = set()  # ground boolean atoms already recorded
+        self._seen_fluents: set[Atom] = set()  # ground numeric fluents already recorded
 
     def declare_objects(self, objects: Mapping[str, str]) -> None:
         """Record object types (the most specific type of each object).
@@ -66,9 +67,9 @@ class Vocabulary:
                 self._record("predicate", atom)
                 seen.add(atom)
         for fluent in state.fluents:
-            if fluent not in seen:
+            if fluent not in self._seen_fluents:
                 self._record("function", fluent)
-                seen.add(fluent)
+                self._seen_fluents.add(fluent)
         if len(self._seen_states) >= _RECENT_STATES:
             self._seen_states.clear()  # a cache of recent states: memory stays bounded
         self._seen_states.add(state)
