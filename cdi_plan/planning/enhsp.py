@@ -34,6 +34,9 @@ ENHSP_SEARCH: dict[str, tuple[str, ...]] = {
 """The ENHSP search options of each engine name run directly (as in ``up-enhsp``)."""
 
 _STEP_RE = re.compile(r"^\s*\d+(?:\.\d+)?:\s*\(([^()]*)\)\s*$")
+_UNSOLVABLE_RE = re.compile(
+    r"^(Problem unsolvable|Unsolvable Problem|.*Detected as Unsolvable)", re.M
+)
 _INSTALL = (
     "install it with: pip install up-enhsp (or the 'planner' extra: pip install cdi[planner])"
 )
@@ -111,7 +114,7 @@ def parse_output(
 ) -> tuple[PlanStatus, tuple[Atom, ...], str]:
     """Read ENHSP's console output: the status, the plan's actions and a one-line reason."""
     lines = stdout.splitlines()
-    if "Problem unsolvable" in stdout:
+    if returncode == 0 and "Found Plan:" not in lines and _UNSOLVABLE_RE.search(stdout):
         return PlanStatus.UNSOLVABLE, (), "ENHSP proved the problem unsolvable"
     if "Found Plan:" in lines and returncode == 0:
         start = lines.index("Found Plan:") + 1

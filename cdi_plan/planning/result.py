@@ -9,7 +9,7 @@ from typing import Any
 
 from cdi_plan.model import Atom, Number, State
 
-__all__ = ["PlanResult", "PlanStatus"]
+__all__ = ["PlanResult", "PlanStatus", "state_to_json"]
 
 
 class PlanStatus(enum.Enum):
@@ -78,7 +78,7 @@ class PlanResult:
             "cost": _json_number(self.cost),
             "message": self.message,
             "steps": [
-                {"action": str(a), "state": _json_state(s)}
+                {"action": str(a), "state": state_to_json(s)}
                 for a, s in zip(self.steps, self.states, strict=True)
             ],
         }
@@ -91,7 +91,8 @@ def _json_number(value: Number | None) -> int | str | None:
     return frac.numerator if frac.denominator == 1 else str(frac)
 
 
-def _json_state(state: State) -> dict[str, Any]:
+def state_to_json(state: State) -> dict[str, Any]:
+    """Return ``state`` as ``{"facts": [sorted atoms], "fluents": {fluent: value}}``."""
     return {
         "facts": sorted(str(a) for a in state.facts),
         "fluents": {str(f): _json_number(v) for f, v in sorted(state.fluents.items())},

@@ -1,0 +1,79 @@
+"""``cdi-plan``: solve a PDDL problem and print the plan, its cost and (``--json``) its states.
+
+Exit status: 0 plan found, 1 proven unsolvable, 3 timeout, 2 bad input, missing planner or
+Java, or an engine crash; every failure prints one line on standard error.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import click
+
+from cdi_plan.cli.common import BAD_INPUT, NO_RESULT, TIMEOUT, fail, reporting_errors
+from cdi_plan.io.pddl_files import read_domain, read_problem
+from cdi_plan.pddl_build import format_number
+from cdi_plan.planning.planner import DIRECT_ENGINES, Planner, PlannerConfig
+from cdi_plan.planning.result import PlanResult, PlanStatus, state_to_json
+from cdi_plan.problem import Problem
+
+__all__ = ["main"]
+
+_EXIT = {
+    PlanStatus.FOUND: 0,
+    PlanStatus.UNSOLVABLE: NO_RESULT,
+    PlanStatus.TIMEOUT: TIMEOUT,
+    PlanStatus.ERROR: BAD_INPUT,
+}
+
+
+def _text(result: PlanResult) -> str:
+    lines = [str(a) for a in result.steps]
+    cost = format_number(result.cost) if result.cost is not None else "?"
+    lines.append(f"; cost = {cost} ({len(result.steps)} steps)")
+    return "\n".join(lines)
+
+
+def _json(result: PlanResult, problem: Problem, domain_file: str, problem_file: str) -> str:
+    data = {"domain": domain_file, "problem": problem_file, **result.to_json()}
+    data["initial_state"] = state_to_json(problem.init)
+    return json.dumps(data, indent=2)
+
+
+@click.command(name="cdi-plan", context_settings={"help_option_names": ["-h", "--help"]})
+@click.argument("domain_file", metavar="DOMAIN.pddl")
+@click.argument("problem_file", metavar="PROBLEM.pddl")
+@click.option("--json", "as_json", is_flag=True, help="Print the plan and every state as JSON.")
+@click.option(
+    "--planner",
+    default="enhsp",
+    show_default=True,
+    help=f"Engine: {', '.join(DIRECT_ENGINES)} (ENHSP run directly; enhsp-opt is cost-optimal), "
+    "or any installed unified-planning engine, e.g. up:enhsp, pyperplan, fast-downward.",
+)
+@click.option(
+    "--timeout",
+    type=click.FloatRange(min=0, min_open=True),
+    default=60.0,
+    show_default=True,
+    help="Seconds for the engine, JVM start included.",
+)
+def main(domain_file: str, problem_file: str, as_json: bool, planner: str, timeout: float) -> None:
+    """Solve PROBLEM.pddl in DOMAIN.pddl and print one (action arg ...) per line, then the cost."""
+    with reporting_errors():
+        domain = read_domain(domain_file)
+        problem = read_problem(problem_file, domain)
+        result = Planner(PlannerConfig(planner, timeout)).plan(domain, problem)
+    if as_json:
+        click.echo(_json(result, problem, domain_file, problem_file))
+    elif result.found:
+        click.echo(_text(result))
+    code = _EXIT[result.status]
+    if code:
+        fail(f"{result.status.value}: {result.message}", code)
+    sys.exit(0)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

@@ -1,0 +1,314 @@
+"""The imaginary domain ``sigma_im = ⟨E, F, S_im, O_im⟩`` that CDI plans in while it learns.
+
+It starts from the known domain (entities ``E``: its types and constants; predicates ``F``) and
+grows from a stream of transitions:
+
+- a **failed** execution of a known operator constrains it (``(not (= ?l table))``, see
+  :func:`~cdi_plan.learn.constrain`);
+- **successful** transitions feed an effects-mode :class:`~cdi_plan.learn.OperatorLearner`;
+  its operators join ``O_im`` under names that stay stable as learning goes on;
+- a learned operator that is the same as a known one up to parameter renaming (preconditions,
+  effects, exclusions) is **merged** into it, keeping the known name and the lowest cost;
+- a learned operator whose effects are those the failed grounding should have had carries the
+  failed grounding's exclusion too, until some transition achieves those effects: lifting must
+  not re-enable, under a new name, the very grounding that failed;
+- with ``prune`` on, dominated operators are dropped (:mod:`cdi_plan.pruning`);
+- operator costs start at the known cost (learned: the fewest low-level steps seen) and are
+  scaled by the θ rule (:mod:`cdi_plan.costs`) through :meth:`ImaginaryDomain.scale`.
+
+:meth:`ImaginaryDomain.domain` returns the current ``sigma_im`` as a frozen :class:`Domain`
+(rebuilt only after a change); :meth:`ImaginaryDomain.to_text` prints it as PDDL at any time.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass, field, replace
+from fractions import Fraction
+
+from cdi_plan.domain import OBJECT, Domain, Operator, Signature, ground
+from cdi_plan.exceptions import InputError
+from cdi_plan.learn import LearnerConfig, OperatorLearner, constrain
+from cdi_plan.model import Atom, Number, Transition, is_variable
+from cdi_plan.pddl_build import NameMap, domain_to_text
+from cdi_plan.pruning import effect_matches, equivalent, prune, shape
+
+__all__ = ["ImaginaryConfig", "ImaginaryDomain"]
+
+_EFFECT_MEMORY = 200_000
+
+
+def _learner_config() -> LearnerConfig:
+    return LearnerConfig(mode="effects", domain_name="learned")
+
+
+@dataclass(frozen=True, slots=True)
+class ImaginaryConfig:
+    """Options of :class:`ImaginaryDomain`."""
+
+    learner: LearnerConfig = field(default_factory=_learner_config)
+    """How operators are learned from transitions (effects mode: ``(s, s')`` pairs)."""
+    prune: bool = True
+    """Drop dominated operators."""
+    name: str | None = None
+    """The domain name (default: the known domain's, so its problems plan in ``sigma_im`` as
+    they are)."""
+
+
+def _cost(op: Operator) -> Fraction:
+    return Fraction(1 if op.cost is None else op.cost)
+
+
+def _exact(value: Fraction) -> Number:
+    return value.numerator if value.denominator == 1 else value
+
+
+class ImaginaryDomain:
+    """Build and update ``sigma_im`` from a known domain and a stream of transitions.
+
+    :param known: the known domain ``sigma``.
+    :param config: the options.
+    :param object_types: the types of objects that are not domain constants (e.g. a problem's
+        objects), so learned operators get typed parameters.
+    """
+
+    def __init__(
+        self,
+        known: Domain,
+        config: ImaginaryConfig | None = None,
+        object_types: Mapping[str, str] | None = None,
+    ) -> None:
+        self.known = known
+        self.config = config or ImaginaryConfig()
+        self.object_types = {**dict(known.constants), **dict(object_types or {})}
+        self._learner = OperatorLearner(self.config.learner)
+        self._learner.declare_objects(self.object_types)
+        self._known_arity = {s.name: s.arity for s in known.predicates}
+        self._failures: list[Atom] = []
+        self._achieved: set[tuple[frozenset[Atom], frozenset[Atom]]] = set()
+        self._factors: dict[str, Fraction] = {}
+        self._stable: dict[tuple[object, ...], list[tuple[Operator, str]]] = {}
+        self._used_names = {op.name for op in known.operators}
+        self._domain: Domain | None = None
+        self.version = 0
+        """Incremented at every change of ``sigma_im``."""
+
+    # -- input ------------------------------------------------------------------------------
+
+    def _changed(self) -> None:
+        self._domain = None
+        self.version += 1
+
+    def fail(self, action: Atom) -> None:
+        """Record that the known operator's grounding ``action`` failed.
+
+        :raises LearningError: the known domain has no such operator (name and arity).
+        """
+        constrain(self.known, action, self.object_types)  # validates; the result is rebuilt
+        if action not in self._failures:
+            self._failures.append(action)
+            self._changed()
+
+    def observe(self, transition: Transition) -> None:
+        """Add one transition: a failure constrains, a success is learned from.
+
+        :raises InputError: a failed transition has no action, or an atom's arity contradicts
+            the known domain.
+        """
+        if not transition.success:
+            if transition.action is None:
+                raise InputError("a failed transition needs the action that failed")
+            self.fail(transition.action)
+            return
+        for state in (transition.state, transition.next_state):
+            for atom in state.facts:
+                arity = self._known_arity.get(atom.name)
+                if arity is not None and arity != atom.arity:
+                    raise InputError(
+                        f"{atom} has {atom.arity} argument(s), but the known domain's "
+                        f"predicate {atom.name!r} takes {arity}"
+                    )
+        before = self._learner.transitions - self._learner.unchanged
+        self._learner.add(transition)
+        effect = (transition.added, transition.deleted)
+        if effect not in self._achieved and len(self._achieved) < _EFFECT_MEMORY:
+            self._achieved.add(effect)
+        if self._learner.transitions - self._learner.unchanged != before:
+            self._changed()
+
+    def observe_all(self, transitions: Iterable[Transition]) -> None:
+        """Add several transitions."""
+        for t in transitions:
+            self.observe(t)
+
+    def scale(self, operators: Iterable[str], factor: Number) -> None:
+        """Multiply the cost of the named operators by ``factor`` (the θ rule's update).
+
+        Names not in ``sigma_im`` are remembered and apply if the operator appears later.
+        """
+        f = Fraction(factor)
+        if f <= 0:
+            raise ValueError(f"a cost factor must be positive, not {factor}")
+        for name in set(operators):
+            self._factors[name] = self._factors.get(name, Fraction(1)) * f
+        self._changed()
+
+    # -- output -----------------------------------------------------------------------------
+
+    @property
+    def failures(self) -> tuple[Atom, ...]:
+        """Return the failed groundings, in order."""
+        return tuple(self._failures)
+
+    def domain(self) -> Domain:
+        """Return the current ``sigma_im``."""
+        if self._domain is None:
+            self._domain = self._build()
+        return self._domain
+
+    def to_text(self, names: NameMap | None = None) -> str:
+        """Return ``sigma_im`` as canonical PDDL."""
+        return domain_to_text(self.domain(), names)
+
+    def write(self, path: str | os.PathLike[str], names: NameMap | None = None) -> NameMap:
+        """Write ``sigma_im`` as PDDL (atomically); return the name map for problems."""
+        from cdi_plan.io.pddl_files import write_domain
+
+        return write_domain(path, self.domain(), names)
+
+    # -- assembly ---------------------------------------------------------------------------
+
+    def _constrained_known(self) -> Domain:
+        domain = self.known
+        for action in self._failures:
+            domain = constrain(domain, action, self.object_types)
+        return domain
+
+    def _stable_name(self, op: Operator) -> str:
+        bucket = self._stable.setdefault(shape(op), [])
+        for seen, name in bucket:
+            if next(effect_matches(seen, op), None) is not None:
+                return name
+        name, i = op.name, 1
+        while name in self._used_names:
+            i += 1
+            name = f"{op.name}-{i}"
+        self._used_names.add(name)
+        bucket.append((op, name))
+        return name
+
+    @property
+    def known_names(self) -> frozenset[str]:
+        """Return the names of the known operators."""
+        return frozenset(op.name for op in self.known.operators)
+
+    def _pending_exclusions(self, known: Domain) -> list[tuple[frozenset[Atom], frozenset[Atom]]]:
+        """Return the ground effects of failed groundings that no transition has achieved."""
+        out = []
+        for action in self._failures:
+            op = known.operator(action.name)
+            b = op.binding(action.args)
+            add = frozenset(ground(a, b) for a in op.add)
+            delete = frozenset(ground(a, b) for a in op.delete) - add
+            if not any(add <= a and delete <= d for a, d in self._achieved):
+                out.append((add, delete))
+        return out
+
+    def _learned(self, known: Domain) -> list[Operator]:
+        learned = self._learner.domain()
+        ops = [replace(op, name=self._stable_name(op)) for op in learned.operators]
+        for add, delete in self._pending_exclusions(known):
+            ops = [_carry_exclusion(op, add, delete) for op in ops]
+        return ops
+
+    def _build(self) -> Domain:
+        known = self._constrained_known()
+        learned_domain = self._learner.domain()
+        operators = list(known.operators)
+        for op in self._learned(known):
+            twin = next((i for i, k in enumerate(operators) if equivalent(k, op)), None)
+            if twin is None:
+                operators.append(op)
+            elif _cost(op) < _cost(operators[twin]):
+                operators[twin] = operators[twin].with_cost(op.cost)
+        operators = [self._scaled(op) for op in operators]
+        if self.config.prune:
+            operators = list(prune(operators, keep_first=len(known.operators)))
+        return Domain(
+            self.config.name or self.known.name,
+            _merge_pairs(known.types, learned_domain.types),
+            _merge_signatures(known.predicates, learned_domain.predicates),
+            _merge_signatures(known.functions, learned_domain.functions),
+            _merge_pairs(known.constants, learned_domain.constants),
+            tuple(operators),
+        )
+
+    def _scaled(self, op: Operator) -> Operator:
+        factor = self._factors.get(op.name)
+        if factor is None:
+            return op
+        return op.with_cost(_exact(_cost(op) * factor))
+
+
+def _carry_exclusion(op: Operator, add: frozenset[Atom], delete: frozenset[Atom]) -> Operator:
+    """Exclude in ``op`` every grounding whose effects are exactly ``add`` and ``delete``.
+
+    Only an operator all of whose parameters occur in its effects can be constrained this way
+    (an exclusion fixes every parameter); others are returned unchanged.
+    """
+    if len(op.add) != len(add) or len(op.delete - op.add) != len(delete):
+        return op
+    effect_vars = {t for a in op.add | op.delete for t in a.args if is_variable(t)}
+    if effect_vars != set(op.variables):
+        return op
+    lifted = [(a, add) for a in sorted(op.add)] + [(a, delete) for a in sorted(op.delete - op.add)]
+    for binding in _bindings(lifted, {}):
+        grounding = tuple(binding[v] for v in op.variables)
+        if {ground(a, binding) for a in op.add} == add and {
+            ground(a, binding) for a in op.delete - op.add
+        } == delete:
+            op = op.exclude(grounding)
+    return op
+
+
+def _bindings(
+    lifted: list[tuple[Atom, frozenset[Atom]]], binding: dict[str, str]
+) -> Iterator[dict[str, str]]:
+    """Yield the bindings that map each lifted atom onto some atom of its target set."""
+    if not lifted:
+        yield dict(binding)
+        return
+    (atom, targets), rest = lifted[0], lifted[1:]
+    for target in targets:
+        if target.name != atom.name or target.arity != atom.arity:
+            continue
+        extended = dict(binding)
+        if all(_unify(t, g, extended) for t, g in zip(atom.args, target.args, strict=True)):
+            yield from _bindings(rest, extended)
+
+
+def _unify(term: str, obj: str, binding: dict[str, str]) -> bool:
+    if not is_variable(term):
+        return term == obj
+    bound = binding.setdefault(term, obj)
+    return bound == obj
+
+
+def _merge_pairs(
+    first: tuple[tuple[str, str], ...], second: tuple[tuple[str, str], ...]
+) -> tuple[tuple[str, str], ...]:
+    """Union of ``(name, type)`` pairs; a name in ``first`` keeps its entry."""
+    out = dict(first)
+    for name, typ in second:
+        if name not in out or (out[name] == OBJECT and typ != OBJECT and name not in dict(first)):
+            out[name] = typ
+    return tuple(sorted(out.items()))
+
+
+def _merge_signatures(
+    first: tuple[Signature, ...], second: tuple[Signature, ...]
+) -> tuple[Signature, ...]:
+    """Union of signatures; a symbol in ``first`` keeps its signature."""
+    names = {s.name for s in first}
+    return (*first, *sorted(s for s in second if s.name not in names))
