@@ -123,9 +123,9 @@ class TransitionRecorder(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndar
         self, action: np.ndarray
     ) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
         """Step the world; write a line if the symbolic state changed outside a labelled run."""
-        obs, reward, terminated, truncated, info = self.env.step(action)
         if self._state is None:
             raise InputError("TransitionRecorder.step called before reset")
+        obs, reward, terminated, truncated, info = self.env.step(action)
         state = self.detector(obs)
         self._steps += 1
         if self._label is None and self._changed(self._state, state):

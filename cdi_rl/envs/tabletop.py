@@ -219,6 +219,11 @@ class TabletopEnv(gym.Env[np.ndarray, np.ndarray]):
             return False
         if panel_hits(self._body, x, y, z, door, door.max_angle):
             return False
+        # Only a push turning the leaf its opening way (clockwise seen from above, from +y towards
+        # +x) opens it: the motion's torque about the hinge must be negative.
+        px, py = self._g[0] - door.hinge_x, self._g[1] - door.hinge_y
+        if px * (y - self._g[1]) - py * (x - self._g[0]) >= 0.0:
+            return False
         lo, hi = self._door_angle, door.max_angle
         for _ in range(2 * _BISECTIONS):
             mid = 0.5 * (lo + hi)

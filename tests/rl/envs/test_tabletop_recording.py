@@ -1,0 +1,137 @@
+"""The transition recorder: when it writes, what it writes, and that cdi_plan reads it back."""
+
+from __future__ import annotations
+
+import io
+import itertools
+import json
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from cdi_plan.exceptions import InputError
+from cdi_plan.io.transitions import iter_records
+from cdi_plan.model import parse_atom
+from cdi_rl.envs import (
+    Detector,
+    TransitionRecorder,
+    base_plan,
+    make_tabletop,
+    oracle_plan,
+    run_plan,
+)
+from cdi_rl.envs.executors import PlanResult
+from cdi_rl.envs.recording import number_text
+
+
+def _record(
+    novelty: str = "base", *, labelled: bool, on: str = "facts", seeds: tuple[int, ...] = (0,)
+) -> tuple[list[str], list[PlanResult]]:
+    buf = io.StringIO()
+    env = TransitionRecorder(make_tabletop(novelty), buf, on=on)  # type: ignore[arg-type]
+    plan = oracle_plan(novelty)
+    results = [
+        run_plan(env, plan, Detector(), seed=s, recorder=env if labelled else None) for s in seeds
+    ]
+    return buf.getvalue().splitlines(), results
+
+
+def test_unlabelled_lines_are_the_fact_changes_with_their_step_costs() -> None:
+    lines, (result,) = _record(labelled=False)
+    records = [json.loads(line) for line in lines]
+    assert all("action" not in r for r in records)
+    assert sum(r["cost"] for r in records) == result.steps
+    for r in records:
+        facts = {k for k, v in r["state"].items() if v is True}
+        next_facts = {k for k, v in r["next_state"].items() if v is True}
+        assert facts != next_facts
+    for a, b in itertools.pairwise(records):
+        assert a["next_state"] == b["state"]  # segments chain
+    assert "objects" in records[0] and all("objects" not in r for r in records[1:])
+    assert records[0]["objects"]["can"] == "item"
+
+
+def test_state_mode_writes_a_line_per_changing_step() -> None:
+    facts_lines, _ = _record(labelled=False)
+    state_lines, (result,) = _record(labelled=False, on="state")
+    assert len(state_lines) > len(facts_lines)
+    assert sum(json.loads(line)["cost"] for line in state_lines) == result.steps
+
+
+def test_labelled_lines_are_one_per_executor_with_its_action() -> None:
+    lines, (result,) = _record(labelled=True)
+    records = [json.loads(line) for line in lines]
+    assert [r["action"] for r in records] == [
+        "(reach_pick gripper can pick_bin)",
+        "(pick gripper can pick_bin)",
+        "(reach_drop gripper can pick_bin drop_bin)",
+        "(drop gripper can drop_bin)",
+    ]
+    assert [r["cost"] for r in records] == [r.steps for r in result.results]
+    assert all(r.get("success", True) for r in records)
+
+
+def test_a_failed_executor_is_written_with_success_false() -> None:
+    buf = io.StringIO()
+    env = TransitionRecorder(make_tabletop("locked"), buf)
+    result = run_plan(env, base_plan(), Detector(), seed=0, recorder=env)
+    last = json.loads(buf.getvalue().splitlines()[-1])
+    assert not result.success
+    assert last["action"] == "(reach_drop gripper can pick_bin drop_bin)"
+    assert last["success"] is False and last["cost"] == 60
+
+
+def test_cdi_plan_reads_back_exactly_the_detector_states() -> None:
+    lines, _ = _record("lightoff", labelled=False, seeds=(0, 1))
+    records = list(iter_records(lines, "<recorded>"))
+    assert len(records) == len(lines)
+    episodes = {r.transition.episode for r in records}
+    assert episodes == {"0", "1"}
+    buf = io.StringIO()
+    env = TransitionRecorder(make_tabletop("lightoff"), buf)
+    obs, _ = env.reset(seed=0)
+    start = Detector()(obs)
+    assert records[0].transition.state == start  # facts and exact fluents
+    light = parse_atom("light_on")
+    assert not records[0].transition.state.holds(light)
+    assert any(r.transition.next_state.holds(light) for r in records)
+
+
+def test_recorder_misuse_raises() -> None:
+    with pytest.raises(InputError, match="on must be"):
+        TransitionRecorder(make_tabletop(), io.StringIO(), on="steps")  # type: ignore[arg-type]
+    env = TransitionRecorder(make_tabletop(), io.StringIO())
+    with pytest.raises(InputError, match="before reset"):
+        env.step(np.zeros(4, np.float32))
+    env.reset(seed=0)
+    with pytest.raises(InputError, match="without begin"):
+        env.end()
+
+
+def test_recorder_writes_and_closes_a_file(tmp_path: Path) -> None:
+    path = tmp_path / "t.jsonl"
+    env = TransitionRecorder(make_tabletop(), path)
+    run_plan(env, base_plan(), Detector(), seed=3)
+    env.close()
+    assert len(path.read_text().splitlines()) == env.lines_written > 0
+
+
+@given(
+    st.integers(-(10**6), 10**6),
+    st.integers(0, 12),
+    st.integers(0, 12),
+)
+def test_property_decimal_numbers_are_written_exactly(num: int, twos: int, fives: int) -> None:
+    value = Fraction(num, 2**twos * 5**fives)
+    text = number_text(value if value.denominator > 1 else int(value))
+    assert Fraction(text) == value
+    assert ("." in text) == (value.denominator > 1)
+    json.loads(text)
+
+
+def test_other_fractions_are_the_nearest_double() -> None:
+    assert number_text(Fraction(1, 3)) == repr(1 / 3)
