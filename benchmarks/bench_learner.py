@@ -11,13 +11,12 @@ transitions/s and peak RSS. Usage::
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import random
-import resource
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 
@@ -26,7 +25,7 @@ def _state(towers: list[list[str]], holding: str | None) -> dict[str, bool]:
     for tower in towers:
         facts[f"(ontable {tower[0]})"] = True
         facts[f"(clear {tower[-1]})"] = True
-        for below, above in zip(tower, tower[1:], strict=False):
+        for below, above in itertools.pairwise(tower):
             facts[f"(on {above} {below})"] = True
     return facts
 

@@ -54,29 +54,32 @@ TOTAL_COST = "total-cost"
 class NameMap:
     """An injective map from arbitrary names to valid PDDL identifiers.
 
-    Each kind of name (``type``, ``predicate``, ``object``, ...) has its own namespace, except that
-    ``object`` and ``type`` stay as they are when they are the root type.
+    Each kind of name (``type``, ``predicate``, ``object``, ...) maps its names on its own, but
+    the identifiers are unique across kinds (variables excepted), since unified-planning refuses
+    a type and an object of the same name. A name keeps its identifier once given, so callers
+    register the names users see most (objects, predicates, actions) before types.
     """
 
     def __init__(self) -> None:
         self._maps: dict[str, dict[str, str]] = {}
-        self._used: dict[str, set[str]] = {}
+        self._used: dict[str, set[str]] = {"variable": set(), "": {OBJECT}}
 
     def __call__(self, kind: str, name: str) -> str:
         """Return the identifier of ``name`` in namespace ``kind``."""
         table = self._maps.setdefault(kind, {})
         if name in table:
             return table[name]
-        used = self._used.setdefault(kind, set())
         if kind == "type" and name == OBJECT:
             table[name] = OBJECT
-            used.add(OBJECT)
             return OBJECT
+        used = self._used["variable" if kind == "variable" else ""]
         base = _sanitise(name)
+        if base in _RESERVED and kind != "variable":
+            base += "_"
         candidate, i = base, 1
-        while candidate in used or (candidate in _RESERVED and kind != "variable"):
+        while candidate in used:
             i += 1
-            candidate = f"{base}-{i}" if candidate not in _RESERVED else f"{base}_"
+            candidate = f"{base}-{i}" if kind != "type" else f"{base}-type{'' if i == 2 else i}"
         table[name] = candidate
         used.add(candidate)
         return candidate
@@ -192,6 +195,7 @@ def _requirements(domain: Domain) -> set[Requirements]:
 def domain_to_pddl(domain: Domain, names: NameMap | None = None) -> PddlDomain:
     """Return the ``pddl`` library object of ``domain`` (names sanitised through ``names``)."""
     names = names if names is not None else NameMap()
+    _register(domain, names)
     b = _Builder(domain, names)
     used_types = _used_types(domain)
     parents = dict(domain.types)
@@ -215,6 +219,18 @@ def domain_to_pddl(domain: Domain, names: NameMap | None = None) -> PddlDomain:
         functions=functions,
         actions=actions,
     )
+
+
+def _register(domain: Domain, names: NameMap) -> None:
+    """Give constants, predicates, functions and actions their names before types."""
+    for c, _ in sorted(domain.constants):
+        names("object", c)
+    for sig in domain.predicates:
+        names("predicate", sig.name)
+    for sig in domain.functions:
+        names("function", sig.name)
+    for op in sorted(domain.operators, key=lambda o: o.name):
+        names("action", op.name)
 
 
 def _used_types(domain: Domain) -> set[str]:

@@ -14,8 +14,8 @@ from fractions import Fraction
 from typing import IO, Any
 
 from cdi_plan.exceptions import InputError
-from cdi_plan.model import PARSED_ATOMS as _ATOMS
 from cdi_plan.model import EMPTY_FLUENTS, Atom, FluentMap, Number, State, Transition, parse_atom
+from cdi_plan.model import PARSED_ATOMS as _ATOMS
 
 __all__ = ["Record", "iter_records", "transition_to_json"]
 

@@ -82,7 +82,10 @@ def test_bad_input_exits_2_with_one_line_and_keeps_the_old_output(
 def test_missing_file(tmp_path: Path) -> None:
     result = run(str(tmp_path / "nope.jsonl"))
     assert result.exit_code == 2
-    assert result.output.strip() == f"{tmp_path / 'nope.jsonl'}: cannot read the file: No such file or directory"
+    assert (
+        result.output.strip()
+        == f"{tmp_path / 'nope.jsonl'}: cannot read the file: No such file or directory"
+    )
 
 
 def test_console_script_runs_in_a_subprocess(tmp_path: Path) -> None:
