@@ -190,9 +190,11 @@ def convert_domain(pd: PddlDomain) -> Domain:
     """
     if pd.derived_predicates:
         raise UnsupportedFeature(":derived predicates")
-    types = tuple(
-        sorted((str(t), str(parent) if parent else OBJECT) for t, parent in pd.types.items())
-    )
+    parents = {str(t): str(parent) if parent else OBJECT for t, parent in pd.types.items()}
+    for parent in list(parents.values()):
+        parents.setdefault(parent, OBJECT)  # a parent used but not declared itself
+    parents.pop(OBJECT, None)
+    types = tuple(sorted(parents.items()))
     constants = tuple(
         sorted((str(c.name), str(c.type_tag) if c.type_tag else OBJECT) for c in pd.constants)
     )

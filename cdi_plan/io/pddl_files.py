@@ -44,7 +44,10 @@ _ACTION_RE = re.compile(r"\(\s*:action\b", re.IGNORECASE)
 
 
 def _parser(kind: str) -> Any:
-    """Return the cached ``pddl`` parser of ``kind`` (building one compiles the lark grammar)."""
+    """Return the cached ``pddl`` parser of ``kind`` (building one compiles the lark grammar).
+
+    A parser is reused after a successful parse only; it is not thread-safe.
+    """
     parser = _PARSERS.get(kind)
     if parser is None:
         if kind == "domain":
@@ -72,6 +75,16 @@ def _restored_tracebacklimit() -> Iterator[None]:
             del sys.tracebacklimit
 
 
+@contextmanager
+def _dropping_parser_on_error(kind: str) -> Iterator[None]:
+    """Forget the cached parser after a failed parse: its transformer keeps partial state."""
+    try:
+        yield
+    except BaseException:
+        _PARSERS.pop(kind, None)
+        raise
+
+
 def _add_missing_preconditions(text: str) -> str:
     """Give every ``:action`` lacking ``:precondition`` an empty one (``pddl`` crashes on it)."""
     starts = [m.start() for m in _ACTION_RE.finditer(text)] + [len(text)]
@@ -89,27 +102,34 @@ def _parse(kind: str, text: str, path: str) -> Any:
     from pddl.exceptions import PDDLError
 
     try:
-        with _restored_tracebacklimit():
+        with _restored_tracebacklimit(), _dropping_parser_on_error(kind):
             try:
                 return _parser(kind)(text)
             except TypeError:
+                _PARSERS.pop(kind, None)
                 return _parser(kind)(_add_missing_preconditions(text))
-    except lark.exceptions.UnexpectedEOF as e:
-        raise InputError(f"unexpected end of file: {_first_line(e)}", path) from e
     except lark.exceptions.UnexpectedInput as e:
-        line = e.line if e.line > 0 else None
-        col = e.column if e.column > 0 else None
-        raise InputError(_first_line(e), path, line, col) from e
+        line = e.line if isinstance(e.line, int) and e.line > 0 else None
+        col = e.column if isinstance(e.column, int) and e.column > 0 else None
+        raise InputError(_syntax_message(e), path, line, col) from e
     except lark.exceptions.VisitError as e:
         raise InputError(f"invalid {kind}: {e.orig_exc}", path) from e
     except (PDDLError, TypeError, ValueError, AttributeError) as e:
         raise InputError(f"invalid {kind}: {e}", path) from e
 
 
-def _first_line(e: BaseException) -> str:
-    text = str(e).strip().splitlines()
-    first = text[0] if text else type(e).__name__
-    return re.sub(r",? at line \d+,? col(umn)? \d+\.?", "", first).rstrip(".")
+def _syntax_message(e: Exception) -> str:
+    """Return a one-line description of a lark syntax error."""
+    import lark
+
+    if isinstance(e, lark.exceptions.UnexpectedCharacters):
+        return f"unexpected character {e.char!r}"
+    token = getattr(e, "token", None)
+    if isinstance(e, lark.exceptions.UnexpectedEOF) or getattr(token, "type", "") == "$END":
+        return "unexpected end of file (a closing parenthesis is probably missing)"
+    expected = sorted(getattr(e, "expected", None) or ())
+    hint = f" (expected {', '.join(expected[:6])})" if expected else ""
+    return f"unexpected {str(token)!r}{hint}" if token is not None else "syntax error"
 
 
 def _convert(fn: Callable[[Any], T], parsed: Any, path: str) -> T:
