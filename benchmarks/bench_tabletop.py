@@ -3,15 +3,17 @@
     python benchmarks/bench_tabletop.py                 # 20,000 steps per world, 200 episodes
     python benchmarks/bench_tabletop.py --steps 5000 --episodes 50
 
-Prints, per world: raw env steps/s, steps/s through ``make_tabletop`` (TimeLimit) and through
-``gym.make`` (adds the passive checker and order enforcing), detector calls/s, then the base plan's
-success rate and the oracle's, with which executor fails under each novelty.
+Prints, per world: steps/s of the raw env, through ``make_tabletop`` (TimeLimit) and through
+``gym.make`` (adds the passive checker and order enforcing), each the median of 3 runs after a
+warm-up run; detector calls/s; then the base plan's success rate and the oracle's, with which
+executor fails under each novelty.
 """
 
 from __future__ import annotations
 
 import argparse
 import collections
+import statistics
 import time
 from collections.abc import Callable
 from typing import Any
@@ -32,15 +34,19 @@ from cdi_rl.envs import (
 WORLDS = ("base", "hole", "elevated", "obstacle", "locked", "lightoff")
 
 
-def steps_per_second(env: gym.Env[Any, Any], steps: int, seed: int = 0) -> float:
-    actions = np.random.default_rng(seed).uniform(-1, 1, (steps, 4)).astype(np.float32)
-    env.reset(seed=seed)
-    start = time.perf_counter()
-    for a in actions:
-        _, _, terminated, truncated, _ = env.step(a)
-        if terminated or truncated:
-            env.reset()
-    return steps / (time.perf_counter() - start)
+def steps_per_second(env: gym.Env[Any, Any], steps: int, repeats: int = 3) -> float:
+    """Return the median over ``repeats`` timed runs of ``steps`` random steps (after a warm-up)."""
+    actions = np.random.default_rng(0).uniform(-1, 1, (steps, 4)).astype(np.float32)
+    rates = []
+    for r in range(repeats + 1):
+        env.reset(seed=r)
+        start = time.perf_counter()
+        for a in actions:
+            _, _, terminated, truncated, _ = env.step(a)
+            if terminated or truncated:
+                env.reset()
+        rates.append(steps / (time.perf_counter() - start))
+    return statistics.median(rates[1:])
 
 
 def detector_per_second(novelty: str, calls: int) -> float:

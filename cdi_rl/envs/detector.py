@@ -39,12 +39,18 @@ class DetectorConfig:
 def quantise(value: float, grid: Fraction | None) -> Number:
     """Return ``value`` as an exact number: the nearest multiple of ``grid``, or exactly.
 
-    A whole result is an ``int``.
+    Ties round to the even multiple (as :func:`round` does). A whole result is an ``int``.
+    Integer arithmetic only: several times faster than :class:`~fractions.Fraction` operators.
     """
-    exact: Fraction = Fraction(value)
-    if grid is not None:
-        exact = Fraction(round(exact / grid)) * grid
-    return int(exact) if exact.denominator == 1 else exact
+    n, d = float(value).as_integer_ratio()  # exact, in lowest terms
+    if grid is None:
+        return n if d == 1 else Fraction(n, d)
+    p, q = grid.numerator, grid.denominator
+    cells, rem = divmod(n * q, d * p)  # value / grid = n q / (d p), rounded half to even
+    if 2 * rem > d * p or (2 * rem == d * p and cells % 2):
+        cells += 1
+    top = cells * p
+    return top // q if top % q == 0 else Fraction(top, q)
 
 
 _G, _CAN, _DOOR = "gripper", "can", "door"

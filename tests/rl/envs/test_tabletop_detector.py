@@ -141,9 +141,13 @@ def test_wrong_observation_length_is_an_error(detector: Detector) -> None:
         detector(np.zeros(5, dtype=np.float32))
 
 
-@given(st.floats(-2, 2, allow_nan=False), st.sampled_from([Fraction(1, 100), Fraction(1, 7)]))
+@given(
+    st.floats(-2, 2, allow_nan=False) | st.sampled_from([0.005, 0.015, -0.025, 0.5, 1 / 3]),
+    st.sampled_from([Fraction(1, 100), Fraction(1, 7), Fraction(3, 40), Fraction(1, 2)]),
+)
 def test_property_quantise_rounds_to_the_nearest_cell(value: float, grid: Fraction) -> None:
     q = quantise(value, grid)
+    assert q == round(Fraction(value) / grid) * grid  # the plain Fraction definition
     assert (Fraction(q) / grid).denominator == 1
     assert abs(Fraction(q) - Fraction(value)) <= grid / 2
     assert isinstance(q, int) == (Fraction(q).denominator == 1)
