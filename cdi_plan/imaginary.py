@@ -235,6 +235,7 @@ class ImaginaryDomain:
         operators = [self._scaled(op) for op in operators]
         if self.config.prune:
             operators = list(prune(operators, keep_first=len(known.operators)))
+        operators.sort(key=lambda o: o.name)  # canonical: the order PDDL printing uses
         return Domain(
             self.config.name or self.known.name,
             _merge_pairs(known.types, learned_domain.types),

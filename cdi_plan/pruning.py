@@ -5,13 +5,15 @@ Operator ``a`` *dominates* ``b`` when, under some renaming of ``a``'s parameters
 subset of ``b``'s, every grounding ``a`` excludes ``b`` excludes too, and ``a`` costs no more.
 Then ``a`` is applicable wherever ``b`` is, with the same successor, at no higher cost, so ``b``
 can be dropped without losing any plan or making an optimal plan dearer. Operators without a
-cost count as cost 1.
+cost count as cost 1. Numeric conditions and effects take part the same way: the renaming must
+map ``a``'s numeric effects exactly onto ``b``'s and its numeric conditions into ``b``'s.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Iterator, Sequence
 from fractions import Fraction
+from typing import Any
 
 from cdi_plan.domain import Domain, Operator
 from cdi_plan.model import Atom
@@ -23,13 +25,28 @@ def _cost(op: Operator) -> Fraction:
     return Fraction(1 if op.cost is None else op.cost)
 
 
+def _numeric(op: Operator, field: str) -> tuple[Any, ...]:
+    return tuple(getattr(op, field, ()))
+
+
 def shape(op: Operator) -> tuple[object, ...]:
     """Return a renaming-invariant summary of ``op``'s effects: equal effects give equal shapes."""
     return (
         tuple(sorted(t for _, t in op.parameters)),
         tuple(sorted((a.name, a.arity) for a in op.add)),
         tuple(sorted((a.name, a.arity) for a in op.delete)),
+        len(_numeric(op, "numeric_effect")),
     )
+
+
+def _numeric_covers(a: Operator, b: Operator, mapping: dict[str, str]) -> bool:
+    effects = _numeric(a, "numeric_effect")
+    conditions = _numeric(a, "numeric_precondition")
+    if not (effects or conditions or _numeric(b, "numeric_effect")):
+        return True
+    if {e.substitute(mapping) for e in effects} != set(_numeric(b, "numeric_effect")):
+        return False
+    return {c.substitute(mapping) for c in conditions} <= set(_numeric(b, "numeric_precondition"))
 
 
 def _rename(atom: Atom, mapping: dict[str, str]) -> Atom:
@@ -87,6 +104,8 @@ def effect_matches(a: Operator, b: Operator) -> Iterator[dict[str, str]]:
 
 
 def _covers(a: Operator, b: Operator, mapping: dict[str, str]) -> bool:
+    if not _numeric_covers(a, b, mapping):
+        return False
     if not {_rename(x, mapping) for x in a.precondition} <= b.precondition:
         return False
     if not {_rename(x, mapping) for x in a.negative_precondition} <= b.negative_precondition:
