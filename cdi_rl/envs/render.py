@@ -43,38 +43,45 @@ def render_world(
     :raises ImportError: matplotlib is not installed.
     """
     figure_cls, canvas_cls = _require_matplotlib()
-    from matplotlib.patches import Circle, Rectangle
-
     fig = figure_cls(figsize=(11, 4.2))
     canvas_cls(fig)
     top, side = fig.subplots(1, 2)
-    cfg = env.config
-    for ax, (i, j), name in ((top, (0, 1), "top view (x, y)"), (side, (0, 2), "side view (x, z)")):
-        for box in env.scene.boxes:
-            ax.add_patch(_box_patch(Rectangle, box, i, j))
-        for c in env.scene.cylinders:
-            if i == 0 and j == 1:
-                ax.add_patch(Circle((c.x, c.y), c.r, color=_POLE, alpha=0.8))
-            else:
-                ax.add_patch(Rectangle((c.x - c.r, c.z0), 2 * c.r, c.z1 - c.z0, color=_POLE))
-        _draw_zones(ax, env, i, j, Rectangle)
-        _draw_door(ax, env, i, j)
-        _draw_can(ax, env, i, j, Rectangle, Circle)
-        if trail:
-            ax.plot([p[i] for p in trail], [p[j] for p in trail], "-", color=_GRIPPER, lw=0.8)
-        g = env.gripper_position
-        ax.plot([g[i]], [g[j]], marker="v" if j == 2 else "o", color=_GRIPPER, ms=8)
-        ax.set_xlim(cfg.x_range[0] - 0.03, cfg.x_range[1] + 0.03)
-        ax.set_ylim(*((cfg.y_range[0] - 0.03, cfg.y_range[1] + 0.03) if j == 1 else (0, cfg.z_max)))
-        ax.set_aspect("equal")
-        ax.set_title(name, fontsize=9)
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("y (m)" if j == 1 else "z (m)")
+    _draw_view(top, env, 1, trail)
+    _draw_view(side, env, 2, trail)
     fig.suptitle(title if title is not None else f"tabletop world: {env.novelty_name}")
     fig.tight_layout()
     out = Path(path)
     fig.savefig(out, dpi=110)
     return out
+
+
+def _draw_view(
+    ax: Any, env: TabletopEnv, j: int, trail: Sequence[tuple[float, float, float]]
+) -> None:
+    """Draw the world projected on the x axis and axis ``j`` (1: top view, 2: side view)."""
+    from matplotlib.patches import Circle, Rectangle
+
+    cfg, i = env.config, 0
+    for box in env.scene.boxes:
+        ax.add_patch(_box_patch(Rectangle, box, i, j))
+    for c in env.scene.cylinders:
+        if j == 1:
+            ax.add_patch(Circle((c.x, c.y), c.r, color=_POLE, alpha=0.8))
+        else:
+            ax.add_patch(Rectangle((c.x - c.r, c.z0), 2 * c.r, c.z1 - c.z0, color=_POLE))
+    _draw_zones(ax, env, i, j, Rectangle)
+    _draw_door(ax, env, i, j)
+    _draw_can(ax, env, i, j, Rectangle, Circle)
+    if trail:
+        ax.plot([p[i] for p in trail], [p[j] for p in trail], "-", color=_GRIPPER, lw=0.8)
+    g = env.gripper_position
+    ax.plot([g[i]], [g[j]], marker="v" if j == 2 else "o", color=_GRIPPER, ms=8)
+    ax.set_xlim(cfg.x_range[0] - 0.03, cfg.x_range[1] + 0.03)
+    ax.set_ylim(*((cfg.y_range[0] - 0.03, cfg.y_range[1] + 0.03) if j == 1 else (0, cfg.z_max)))
+    ax.set_aspect("equal")
+    ax.set_title("top view (x, y)" if j == 1 else "side view (x, z)", fontsize=9)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)" if j == 1 else "z (m)")
 
 
 def _box_patch(rect: Any, b: Box, i: int, j: int) -> Any:

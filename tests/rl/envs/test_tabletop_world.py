@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import re
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -298,3 +300,13 @@ def test_every_novelty_changes_the_geometry(novelty: str) -> None:
     base.reset(seed=0)
     changed.reset(seed=0)
     assert (changed.scene != base.scene) or (changed.layout.door is not None)
+
+
+def test_docs_observation_table_matches_the_code() -> None:
+    text = (Path(__file__).resolve().parents[3] / "docs" / "worlds.md").read_text()
+    rows = re.findall(r"^\| (\d+)(?:\u2013(\d+))? \| `(\w+)` \| (.+) \|$", text, re.MULTILINE)
+    documented = [(name, int(lo), int(hi or lo), doc) for lo, hi, name, doc in rows]
+    expected = [
+        (name, field_slice(name).start, field_slice(name).stop - 1, doc) for name, _, doc in FIELDS
+    ]
+    assert documented == expected
