@@ -34,8 +34,8 @@ class ControllerConfig:
 
     carry_height: float = 0.15
     """Gripper height for carrying the can over the table in the base world."""
-    high_carry_height: float = 0.4
-    """Carrying height of the oracle for a raised drop bin."""
+    rim_clearance: float = 0.08
+    """Gap the oracle keeps between the held can's bottom and a raised drop bin's rim."""
     approach_height: float = 0.1
     """Height above the grasp point from which the gripper descends vertically onto the can."""
     align_tolerance: float = 0.002
@@ -121,9 +121,12 @@ class Controllers:
 
     # --------------------------------------------------------------------------- oracle policies
     def reach_drop_high(self, o: np.ndarray) -> np.ndarray:
-        """Carry the can to above the drop bin, high enough to clear a raised bin."""
+        """Carry the can to above the drop bin, its bottom ``rim_clearance`` above the bin's rim."""
         bx, by, _ = _vec(o, "drop_bin")
-        return self.carry_to(o, (bx, by), self.config.high_carry_height, CLOSE)
+        rim = float(o[field_slice("drop_rim").start])
+        below = -float(o[field_slice("can_rel").start + 2]) + 0.5 * self.world.can_height
+        height = min(rim + below + self.config.rim_clearance, self.world.z_max)
+        return self.carry_to(o, (bx, by), max(height, self.config.carry_height), CLOSE)
 
     def reach_drop_around(self, o: np.ndarray) -> np.ndarray:
         """Carry the can past the pole through a waypoint beside it, then to the drop bin."""

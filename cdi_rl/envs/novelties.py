@@ -66,11 +66,17 @@ class Hole(Novelty):
     )
 
     def apply(self, layout: Layout, cfg: WorldConfig, rng: np.random.Generator) -> None:
-        """Place the plate's hole at a random spot away from the bin's centre."""
+        """Place the plate's hole at a random spot away from the bin's centre.
+
+        :raises InputError: no such spot exists for this bin size.
+        """
         cx, cy = cfg.drop_center
         shrink = max(self.half_size, cfg.can_radius) + 0.005
         hx, hy = cfg.bin_half[0] - shrink, cfg.bin_half[1] - shrink
-        while True:
+        if hx <= 0.0 or hy <= 0.0 or math.hypot(hx, hy) < self.min_offset:
+            raise InputError(f"a hole of half size {self.half_size} at >= {self.min_offset} from "
+                             "the centre does not fit in the drop bin")  # fmt: skip
+        while True:  # rejection sampling; the check above makes acceptance likely
             dx, dy = float(rng.uniform(-hx, hx)), float(rng.uniform(-hy, hy))
             if math.hypot(dx, dy) >= self.min_offset:
                 break

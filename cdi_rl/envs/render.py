@@ -10,10 +10,12 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from cdi_rl.envs.geometry import Box
 from cdi_rl.envs.tabletop import TabletopEnv
 
-__all__ = ["render_world"]
+__all__ = ["render_array", "render_world"]
 
 _WALL, _CAN, _GRIPPER, _POLE, _DOOR = "#8d6e63", "#d32f2f", "#1565c0", "#424242", "#6d4c41"
 
@@ -42,17 +44,35 @@ def render_world(
     :returns: the path written (its suffix picks the format: ``.png``, ``.svg``, ``.pdf``).
     :raises ImportError: matplotlib is not installed.
     """
+    fig, _ = _figure(env, trail, title)
+    out = Path(path)
+    fig.savefig(out, dpi=110)
+    return out
+
+
+def render_array(env: TabletopEnv) -> np.ndarray:
+    """Return the two views of ``env`` as an RGB image, ``uint8`` of shape ``(H, W, 3)``.
+
+    :raises ImportError: matplotlib is not installed.
+    """
+    _, canvas = _figure(env, (), None, dpi=60)
+    canvas.draw()
+    image: np.ndarray = np.asarray(canvas.buffer_rgba())[..., :3].copy()
+    return image
+
+
+def _figure(
+    env: TabletopEnv, trail: Sequence[tuple[float, float, float]], title: str | None, dpi: int = 110
+) -> tuple[Any, Any]:
     figure_cls, canvas_cls = _require_matplotlib()
-    fig = figure_cls(figsize=(11, 4.2))
-    canvas_cls(fig)
+    fig = figure_cls(figsize=(11, 4.2), dpi=dpi)
+    canvas = canvas_cls(fig)
     top, side = fig.subplots(1, 2)
     _draw_view(top, env, 1, trail)
     _draw_view(side, env, 2, trail)
     fig.suptitle(title if title is not None else f"tabletop world: {env.novelty_name}")
     fig.tight_layout()
-    out = Path(path)
-    fig.savefig(out, dpi=110)
-    return out
+    return fig, canvas
 
 
 def _draw_view(

@@ -49,16 +49,21 @@ class TabletopEnv(gym.Env[np.ndarray, np.ndarray]):
 
     :param novelty: ``"base"``, a registered name, ``"a+b"``, a :class:`Novelty`, or a sequence.
     :param config: world constants.
+    :param render_mode: ``None`` or ``"rgb_array"`` (matplotlib, a few frames per second).
     :raises InputError: an unknown novelty name (the message lists the valid ones).
     """
 
-    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 (gymnasium's API)
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 10}  # noqa: RUF012
 
     def __init__(
         self,
         novelty: str | Novelty | Sequence[str | Novelty] = "base",
         config: WorldConfig | None = None,
+        render_mode: str | None = None,
     ) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise InputError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
+        self.render_mode = render_mode
         self.config = config if config is not None else WorldConfig()
         self.novelties = resolve_novelties(novelty)
         self.novelty_name = "+".join(n.name for n in self.novelties) or "base"
@@ -75,10 +80,22 @@ class TabletopEnv(gym.Env[np.ndarray, np.ndarray]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Sample a new episode (start poses and the novelties' random parameters)."""
+        """Sample a new episode (start poses and the novelties' random parameters).
+
+        :param options: ``{"snapshot": s}`` starts the episode in :class:`WorldSnapshot` ``s``
+            instead (e.g. a failure state ``s_f``); the seed, if given, still seeds the generator.
+        :raises InputError: an unknown option, or a snapshot that is not a :class:`WorldSnapshot`.
+        """
         super().reset(seed=seed)
-        self._restore(self._fresh_snapshot(self.np_random))
-        return self._observe(), {"success": False}
+        options = options or {}
+        unknown = set(options) - {"snapshot"}
+        if unknown:
+            raise InputError(f"unknown reset option(s) {sorted(unknown)}; known: ['snapshot']")
+        snap = options.get("snapshot")
+        if snap is not None and not isinstance(snap, WorldSnapshot):
+            raise InputError(f"reset option 'snapshot' must be a WorldSnapshot, not {snap!r}")
+        self._restore(snap if snap is not None else self._fresh_snapshot(self.np_random))
+        return self._observe(), {"success": self._can_in_drop_bin()}
 
     def step(
         self, action: np.ndarray
@@ -99,6 +116,17 @@ class TabletopEnv(gym.Env[np.ndarray, np.ndarray]):
         self._actuate(ag > 0.0)
         success = self._can_in_drop_bin()
         return self._observe(), 1.0 if success else 0.0, success, False, {"success": success}
+
+    def render(self) -> np.ndarray | None:
+        """Return a top and side view as an RGB array (``render_mode="rgb_array"``), else None.
+
+        :raises ImportError: matplotlib is not installed.
+        """
+        if self.render_mode != "rgb_array":
+            return None
+        from cdi_rl.envs.render import render_array
+
+        return render_array(self)
 
     # ----------------------------------------------------------------------------- snapshots
     def snapshot(self) -> WorldSnapshot:

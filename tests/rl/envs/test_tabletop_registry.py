@@ -107,3 +107,16 @@ def test_novelty_objects_and_sequences_are_accepted() -> None:
     env.reset(seed=0)
     assert env.layout.drop_floor == 0.1 and env.layout.hole is not None
     assert env.novelty_name == "elevated+hole"
+
+
+def test_a_hole_that_cannot_fit_is_an_input_error() -> None:
+    with pytest.raises(InputError, match="does not fit"):  # found at construction
+        TabletopEnv([novelties_module.Hole(min_offset=0.5)])
+
+
+@pytest.mark.parametrize("height", [0.1, 0.3])
+def test_elevated_oracle_adapts_to_the_bin_height(height: float) -> None:
+    env = TabletopEnv([novelties_module.Elevated(height=height)])
+    detector = Detector()
+    assert all(run_plan(env, oracle_plan("elevated"), detector, seed=s).success for s in range(20))
+    assert not run_plan(env, base_plan(), detector, seed=0).success

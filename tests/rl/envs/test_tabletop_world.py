@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import gymnasium as gym
@@ -310,3 +312,41 @@ def test_docs_observation_table_matches_the_code() -> None:
         (name, field_slice(name).start, field_slice(name).stop - 1, doc) for name, _, doc in FIELDS
     ]
     assert documented == expected
+
+
+def test_reset_into_a_snapshot_continues_from_it() -> None:
+    env = make_tabletop("hole")
+    env.reset(seed=4)
+    for _ in range(10):
+        env.step(np.array([0.5, 0.2, 0.1, -1], dtype=np.float32))
+    snap = env.unwrapped.snapshot()  # type: ignore[attr-defined]
+    obs_a = env.unwrapped._observe()  # type: ignore[attr-defined]
+    env.reset(seed=99)
+    obs_b, info = env.reset(options={"snapshot": snap})
+    assert np.array_equal(obs_a, obs_b) and info == {"success": False}
+    with pytest.raises(InputError, match="unknown reset option"):
+        env.reset(options={"snap": snap})
+    with pytest.raises(InputError, match="WorldSnapshot"):
+        env.reset(options={"snapshot": 3})
+
+
+def test_rgb_array_rendering() -> None:
+    pytest.importorskip("matplotlib")
+    env = TabletopEnv("locked", render_mode="rgb_array")
+    env.reset(seed=0)
+    image = env.render()
+    assert image is not None and image.dtype == np.uint8 and image.ndim == 3
+    assert image.shape[2] == 3 and image.std() > 0
+    assert TabletopEnv().render() is None
+    with pytest.raises(InputError, match="render_mode"):
+        TabletopEnv(render_mode="human")
+
+
+def test_importing_the_worlds_loads_no_heavy_library() -> None:
+    code = (
+        "import sys, cdi_rl.envs; "
+        "print(sorted(m for m in ('matplotlib', 'torch', 'unified_planning', 'robosuite') "
+        "if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
