@@ -1,8 +1,11 @@
 """A plan cache keyed by the exact engine, domain and problem.
 
 The imaginary domain is re-planned far more often than it changes, so a hit must cost far less
-than a JVM start: the key is the frozen ``(engine, domain, problem)`` values themselves (hashing
-them walks the operators once; equality short-circuits on identity), with no printing involved.
+than a JVM start. The key is the frozen ``(engine, domain, problem)`` values themselves, with no
+printing involved. A look-up first compares the most recent keys by identity (the imaginary
+domain hands out the same :class:`Domain` object until it changes): microseconds at any size.
+Otherwise the values are hashed and compared in full, which walks every operator (about 20 ms for
+1,000 operators; still far below a solve).
 Only definite answers (``found`` and ``unsolvable``) are stored: a timeout or a crash is retried.
 """
 
@@ -19,6 +22,7 @@ from cdi_plan.problem import Problem
 __all__ = ["CacheStats", "PlanCache"]
 
 CacheKey = tuple[str, Domain, Problem]
+_RECENT = 8
 
 
 @dataclass(frozen=True, slots=True)
@@ -48,12 +52,24 @@ class PlanCache:
             raise ValueError(f"maxsize must be at least 1, not {maxsize}")
         self.maxsize = maxsize
         self._data: OrderedDict[CacheKey, PlanResult] = OrderedDict()
+        self._recent: list[tuple[str, Domain, Problem, PlanResult]] = []
         self._hits = 0
         self._misses = 0
+
+    def _remember(self, engine: str, domain: Domain, problem: Problem, result: PlanResult) -> None:
+        self._recent = [
+            r for r in self._recent if not (r[1] is domain and r[2] is problem and r[0] == engine)
+        ]
+        self._recent.insert(0, (engine, domain, problem, result))
+        del self._recent[_RECENT:]
 
     def get(self, engine: str, domain: Domain, problem: Problem) -> PlanResult | None:
         """Return the stored result, marked ``cached`` with the look-up time, or ``None``."""
         start = time.perf_counter()
+        for e, d, p, stored in self._recent:
+            if d is domain and p is problem and e == engine:
+                self._hits += 1
+                return stored.as_cached(time.perf_counter() - start)
         key = (engine, domain, problem)
         result = self._data.get(key)
         if result is None:
@@ -61,6 +77,7 @@ class PlanCache:
             return None
         self._data.move_to_end(key)
         self._hits += 1
+        self._remember(engine, domain, problem, result)
         return result.as_cached(time.perf_counter() - start)
 
     def put(self, engine: str, domain: Domain, problem: Problem, result: PlanResult) -> None:
@@ -70,12 +87,16 @@ class PlanCache:
         key = (engine, domain, problem)
         self._data[key] = result
         self._data.move_to_end(key)
-        while len(self._data) > self.maxsize:
-            self._data.popitem(last=False)
+        if len(self._data) > self.maxsize:
+            while len(self._data) > self.maxsize:
+                self._data.popitem(last=False)
+            self._recent = [r for r in self._recent if (r[0], r[1], r[2]) in self._data]
+        self._remember(engine, domain, problem, result)
 
     def clear(self) -> None:
         """Drop every entry and reset the counters."""
         self._data.clear()
+        self._recent.clear()
         self._hits = self._misses = 0
 
     def __len__(self) -> int:

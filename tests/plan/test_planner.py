@@ -5,6 +5,7 @@ import re
 import subprocess
 import sys
 import tempfile
+from dataclasses import replace
 from fractions import Fraction
 from pathlib import Path
 
@@ -103,9 +104,7 @@ def test_simulate_computes_states_and_rejects_bad_plans() -> None:
         ([Atom("move", ("d9", "hall", "kitchen"))], 0, "unknown object 'd9'"),
     ]
     for bad, step, message in cases:
-        with pytest.raises(
-            InvalidPlanError, match=re.escape(message)
-        ) as e:
+        with pytest.raises(InvalidPlanError, match=re.escape(message)) as e:
             simulate(domain, problem, bad)
         assert e.value.step == step
 
@@ -179,6 +178,26 @@ def test_cache_keeps_definite_results_only_and_evicts_lru() -> None:
     assert cache.stats.size == 2 and cache.stats.hits == 1
     with pytest.raises(ValueError):
         PlanCache(0)
+
+
+def test_cache_hit_on_the_same_large_domain_object_takes_under_a_millisecond() -> None:
+    domain, problem = rooms("open")
+    move = domain.operator("move")
+    many = domain.with_operators(
+        [*domain.operators, *(replace(move, name=f"move{i}", cost=i + 5) for i in range(1000))]
+    )
+    from cdi_plan.planning.result import PlanResult
+
+    cache = PlanCache()
+    cache.put("enhsp", many, problem, PlanResult(PlanStatus.FOUND))
+    times = []
+    for _ in range(20):
+        hit = cache.get("enhsp", many, problem)
+        assert hit is not None
+        times.append(hit.time)
+    assert sorted(times)[10] < 1e-3
+    rebuilt = many.with_operators(many.operators)  # equal, not identical: still a hit
+    assert cache.get("enhsp", rebuilt, problem) is not None
 
 
 # -- real ENHSP ---------------------------------------------------------------------------------
