@@ -99,7 +99,7 @@ class TransitionRecorder(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndar
         self._state: State | None = None
         self._steps = 0
         self._label: tuple[Atom, State, int] | None = None
-        self._objects_written = False
+        self._objects_seen: set[str] = set()
         self.lines_written = 0
 
     @property
@@ -116,7 +116,7 @@ class TransitionRecorder(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndar
         self._state = self.detector(obs)
         self._steps = 0
         self._label = None
-        self._objects_written = False
+        self._objects_seen = set()
         return obs, info
 
     def step(
@@ -170,10 +170,10 @@ class TransitionRecorder(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndar
         extra["episode"] = self.episode
         if not success:
             extra["success"] = False
-        if not self._objects_written:
-            names = sorted(s.objects() | s2.objects())
-            extra["objects"] = {n: OBJECT_TYPES.get(n, "object") for n in names}
-            self._objects_written = True
+        names = s.objects() | s2.objects()
+        if not names <= self._objects_seen:  # first line of an episode, or new objects seen
+            extra["objects"] = {n: OBJECT_TYPES.get(n, "object") for n in sorted(names)}
+            self._objects_seen |= names
         rest = json.dumps(extra, separators=(",", ":"))[1:]
         head = f'{{"state":{state_to_json(s)},"next_state":{state_to_json(s2)},'
         self._out.write(head + rest + "\n")

@@ -27,6 +27,8 @@ from cdi_rl.envs import (
 from cdi_rl.envs.executors import PlanResult
 from cdi_rl.envs.recording import number_text
 
+from .conftest import move_to
+
 
 def _record(
     novelty: str = "base", *, labelled: bool, on: str = "facts", seeds: tuple[int, ...] = (0,)
@@ -99,6 +101,24 @@ def test_cdi_plan_reads_back_exactly_the_detector_states() -> None:
     light = parse_atom("light_on")
     assert not records[0].transition.state.holds(light)
     assert any(r.transition.next_state.holds(light) for r in records)
+
+
+def test_objects_are_extended_when_the_can_comes_into_view() -> None:
+    buf = io.StringIO()
+    env = TransitionRecorder(make_tabletop("lightoff"), buf)
+    env.reset(seed=0)
+    move_to(env.unwrapped, (-0.3, 0.0, 0.2), -1.0)  # over the pick bin, in the dark
+    zone = env.unwrapped.layout.switch_zone  # type: ignore[attr-defined]
+    env.step(np.zeros(4, np.float32))
+    while env.unwrapped.light_on is False:  # type: ignore[attr-defined]
+        gx, gy, gz = env.unwrapped.gripper_position  # type: ignore[attr-defined]
+        v = np.array([zone.x - gx, zone.y - gy, zone.z - gz])
+        env.step(np.array([*(v / max(np.abs(v).max(), 0.03)), -1.0], dtype=np.float32))
+    raw = [json.loads(line) for line in buf.getvalue().splitlines()]
+    assert "can" not in raw[0]["objects"] and "gripper" in raw[0]["objects"]
+    with_can = [r for r in raw if "can" in r.get("objects", {})]
+    assert len(with_can) == 1 and with_can[0]["objects"]["can"] == "item"
+    assert '"(light_on)":true' in json.dumps(with_can[0]["next_state"], separators=(",", ":"))
 
 
 def test_recorder_misuse_raises() -> None:
