@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import math
+import pickle
 import re
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import gymnasium as gym
@@ -350,3 +352,30 @@ def test_importing_the_worlds_loads_no_heavy_library() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_worlds_pickle_and_vectorise() -> None:
+    env = TabletopEnv("locked+lightoff")
+    env.reset(seed=1)
+    clone = pickle.loads(pickle.dumps(env))
+    action = np.array([0.3, 0.1, -0.2, 1.0], dtype=np.float32)
+    assert np.array_equal(env.step(action)[0], clone.step(action)[0])
+    vec = gym.make_vec(GYM_ID, num_envs=2, vectorization_mode="sync", novelty="hole")
+    obs, _ = vec.reset(seed=0)
+    assert obs.shape == (2, OBS_DIM)
+    vec.close()
+
+
+@pytest.mark.slow
+def test_at_least_20000_steps_per_second_on_one_core() -> None:
+    env = TabletopEnv("locked")
+    actions = np.random.default_rng(0).uniform(-1, 1, (4000, 4)).astype(np.float32)
+    best = 0.0
+    for seed in range(5):  # best of 5: the machine is shared
+        env.reset(seed=seed)
+        start = time.perf_counter()
+        for a in actions:
+            if env.step(a)[2]:
+                env.reset()
+        best = max(best, len(actions) / (time.perf_counter() - start))
+    assert best >= 20_000
