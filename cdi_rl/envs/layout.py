@@ -87,19 +87,29 @@ class Layout:
     """What one episode looks like; novelties edit it before :func:`build_scene` runs."""
 
     gripper: tuple[float, float, float]
+    """Start position of the gripper."""
     can: tuple[float, float]
+    """Start ``(x, y)`` of the can, standing on the pick bin's floor."""
     drop_floor: float = 0.0
+    """Height of the drop bin's floor (a pedestal fills the space below)."""
     hole: tuple[float, float, float] | None = None
     """Centre ``(x, y)`` and half size of the square hole in a plate over the drop bin."""
     pole: tuple[float, float, float] | None = None
     """Centre ``(x, y)`` and radius of a pole from the table to above the workspace."""
     door: DoorPanel | None = None
+    """A door leaf; the builder adds a full-height wall on either side of its doorway."""
     door_locked: bool = False
+    """Whether the door starts locked."""
     lock_zone: Zone | None = None
+    """Visiting it unlocks the door."""
     switch_zone: Zone | None = None
+    """Visiting it turns the light on."""
     light_on: bool = True
+    """Whether the light starts on."""
     extra_boxes: list[Box] = field(default_factory=list)
+    """Further static boxes (for user novelties)."""
     extra_cylinders: list[Cylinder] = field(default_factory=list)
+    """Further static vertical cylinders (for user novelties)."""
 
 
 def sample_layout(cfg: WorldConfig, rng: np.random.Generator) -> Layout:
