@@ -73,6 +73,9 @@ class ExecutionResult:
     :ivar obs: the last observation.
     :ivar terminated: whether the environment terminated on the last step.
     :ivar truncated: whether the environment truncated on the last step.
+    :ivar snapshot: the world's snapshot when the run started (``env.unwrapped.snapshot()``), to
+        reset into that state later, e.g. the failure state ``s_f``; ``None`` for worlds without
+        snapshots.
     """
 
     name: str
@@ -83,6 +86,7 @@ class ExecutionResult:
     obs: np.ndarray = field(repr=False, compare=False)
     terminated: bool = False
     truncated: bool = False
+    snapshot: Any = field(default=None, repr=False, compare=False)
 
     @property
     def success(self) -> bool:
@@ -94,22 +98,23 @@ def execute(
     env: gym.Env[Any, Any], executor: Executor, obs: np.ndarray, detector: Detector
 ) -> ExecutionResult:
     """Run ``executor`` from ``obs`` until ``beta``, the end of its budget or of the episode."""
+    take = getattr(env.unwrapped, "snapshot", None)
+    snap = take() if callable(take) else None
     start = state = detector(obs)
     if not executor.initiation(state):
-        return ExecutionResult(executor.name, "not_applicable", 0, start, state, obs)
+        return ExecutionResult(executor.name, "not_applicable", 0, start, state, obs, snapshot=snap)
     steps = 0
     terminated = truncated = False
+    status: Status = "success"
     while not executor.termination(state):
         if steps >= executor.budget or terminated or truncated:
-            status: Status = "timeout" if steps >= executor.budget else "episode_end"
-            return ExecutionResult(
-                executor.name, status, steps, start, state, obs, terminated, truncated
-            )
+            status = "timeout" if steps >= executor.budget else "episode_end"
+            break
         obs, _, terminated, truncated, _ = env.step(executor.policy(obs))
         state = detector(obs)
         steps += 1
     return ExecutionResult(
-        executor.name, "success", steps, start, state, obs, terminated, truncated
+        executor.name, status, steps, start, state, obs, terminated, truncated, snap
     )
 
 

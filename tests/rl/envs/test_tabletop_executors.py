@@ -160,3 +160,18 @@ def test_executor_already_satisfied_takes_no_step(detector: Detector) -> None:
     done = Executor("noop", condition(), lambda o: np.zeros(4, np.float32), condition(["light_on"]))
     result = execute(env, done, obs, detector)
     assert result.success and result.steps == 0
+
+
+@pytest.mark.parametrize("novelty", ["hole", "elevated", "obstacle"])
+def test_reset_into_the_failure_state_and_recover_with_the_oracle_executor(
+    novelty: str, detector: Detector
+) -> None:
+    """What CDI does: reset into s_f (the failed executor's start) and try another policy."""
+    env = make_tabletop(novelty)
+    failed = run_plan(env, base_plan(), detector, seed=5).failed
+    assert failed is not None and failed.snapshot is not None
+    obs, _ = env.reset(options={"snapshot": failed.snapshot})
+    assert detector(obs) == failed.start
+    oracle = oracle_plan(novelty)
+    rest = oracle[[e.action for e in oracle].index(base_executors()[failed.name].action) :]
+    assert run_plan(env, rest, detector, obs=obs).success
