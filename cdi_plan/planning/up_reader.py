@@ -22,7 +22,7 @@ from unified_planning.io import PDDLReader
 
 from cdi_plan.exceptions import InputError
 
-__all__ = ["check_readable", "quiet_environment", "read_problem"]
+__all__ = ["check_readable", "convert_error", "quiet_environment", "read_problem"]
 
 _POSITION_RE = re.compile(r"\s*found at line:\s*(\d+),\s*col\s*(\d+).*$", re.DOTALL)
 
@@ -73,7 +73,7 @@ def read_problem(
     except Exception as exc:  # find out which file is wrong: parse the domain on its own
         with _errors_located(dom):
             PDDLReader(env).parse_problem(str(dom))
-        raise _convert(exc, str(prob)) from exc
+        raise convert_error(exc, str(prob)) from exc
 
 
 @contextmanager
@@ -84,10 +84,11 @@ def _errors_located(path: Path) -> Iterator[None]:
     except InputError:
         raise
     except Exception as exc:
-        raise _convert(exc, str(path)) from exc
+        raise convert_error(exc, str(path)) from exc
 
 
-def _convert(exc: Exception, path: str) -> InputError:
+def convert_error(exc: Exception, path: str) -> InputError:
+    """Return an :class:`InputError` on ``path`` saying what the reader's ``exc`` means."""
     if isinstance(exc, pyparsing.ParseBaseException):
         return InputError(f"PDDL syntax error: {exc.msg}", path, exc.lineno, exc.column)
     if isinstance(exc, UnicodeDecodeError):
