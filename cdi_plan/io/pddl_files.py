@@ -50,15 +50,62 @@ def _parser(kind: str) -> Any:
     """
     parser = _PARSERS.get(kind)
     if parser is None:
-        if kind == "domain":
-            from pddl.parser.domain import DomainParser
+        parser = _PARSERS[kind] = _new_parser(kind)
+    return parser
 
-            parser = DomainParser()
-        else:
-            from pddl.parser.problem import ProblemParser
 
-            parser = ProblemParser()
-        _PARSERS[kind] = parser
+def _grammar_cache(kind: str) -> str | None:
+    """Return the file where lark may keep the analysed grammar, or ``None`` for no cache.
+
+    The folder is ``$CDI_CACHE_DIR``, else ``$XDG_CACHE_HOME/cdi`` or ``~/.cache/cdi``;
+    ``CDI_CACHE_DIR=''`` disables the cache, as does a folder that cannot be created.
+    """
+    import lark
+    import pddl
+
+    root = os.environ.get("CDI_CACHE_DIR")
+    if root is None:
+        base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        root = os.path.join(base, "cdi")
+    if not root:
+        return None
+    try:
+        os.makedirs(root, exist_ok=True)
+    except OSError:
+        return None
+    return os.path.join(root, f"pddl-{pddl.__version__}-lark-{lark.__version__}-{kind}.grammar")
+
+
+def _new_parser(kind: str) -> Any:
+    """Build a ``pddl`` parser whose lark grammar analysis is cached on disk.
+
+    Compiling the grammar costs about 50 ms per parser, most of a small file's parse time; with
+    lark's ``cache`` a fresh process loads it in a few milliseconds. This mirrors
+    ``pddl.parser.base.BaseParser.__init__`` (pddl 0.5) and falls back to it on any difference.
+    """
+    from lark import Lark, Transformer
+    from pddl.parser import GRAMMAR_FILE, PARSERS_DIRECTORY
+    from pddl.parser.domain import DomainParser
+    from pddl.parser.problem import ProblemParser
+
+    cls = DomainParser if kind == "domain" else ProblemParser
+    cache = _grammar_cache(kind)
+    if cache is None:
+        return cls()
+    try:
+        parser = cls.__new__(cls)
+        Transformer.__init__(parser)
+        parser._transformer = cls.transformer_cls()
+        parser._parser = Lark(
+            GRAMMAR_FILE.read_text(),
+            parser="lalr",
+            import_paths=[PARSERS_DIRECTORY],
+            start=cls.start_symbol,
+            transformer=parser._transformer,
+            cache=cache,
+        )
+    except Exception:  # a pddl or lark version this was not written for: the plain way
+        return cls()
     return parser
 
 

@@ -1,6 +1,8 @@
 from __future__ import annotations
 
+import os
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -60,7 +62,11 @@ def test_fixture_domains_are_found() -> None:
 def test_fixture_domain_print_parse_round_trip(path: Path) -> None:
     domain = read_domain(path)
     assert domain.operators
-    assert parse_domain_text(domain_to_text(domain)) == domain
+    names = NameMap()
+    parsed = parse_domain_text(domain_to_text(domain, names))
+    # the printer keeps identifiers unique across kinds: a domain named like a type is renamed
+    assert parsed.name == names("domain", domain.name)
+    assert replace(parsed, name=domain.name) == domain
 
 
 @pytest.mark.parametrize("path", PROBLEM_FILES, ids=lambda p: f"{p.parent.name}-{p.stem}")
@@ -71,7 +77,7 @@ def test_fixture_problem_print_parse_round_trip(path: Path) -> None:
     names = NameMap()
     text = domain_to_text(domain, names)
     again = parse_problem_text(problem_to_text(problem, domain, names), parse_domain_text(text))
-    assert again == problem
+    assert replace(again, domain_name=domain.name) == problem
 
 
 def test_reads_the_supported_subset() -> None:
@@ -266,3 +272,25 @@ def test_parse_print_is_identity_on_problems(data: st.DataObject) -> None:
     parsed_domain = parse_domain_text(domain_to_text(domain, names))
     text = problem_to_text(problem, domain, names)
     assert parse_problem_text(text, parsed_domain) == problem
+
+
+def test_grammar_cache_is_used_and_can_be_disabled(tmp_path: Path) -> None:
+    import subprocess
+
+    code = (
+        "from cdi_plan.io.pddl_files import read_domain, read_problem\n"
+        f"d = read_domain({str(ROOT / 'domains' / 'rooms.pddl')!r})\n"
+        f"p = read_problem({str(ROOT / 'problems' / 'rooms-key.pddl')!r}, d)\n"
+        "print(len(d.operators), len(p.objects))"
+    )
+    for _ in range(2):  # the second run loads what the first stored
+        env = {**os.environ, "CDI_CACHE_DIR": str(tmp_path / "c")}
+        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+        assert out.returncode == 0 and out.stdout.split() == ["4", "6"], out.stderr
+    assert sorted(p.name.split("-")[-1] for p in (tmp_path / "c").iterdir()) == [
+        "domain.grammar",
+        "problem.grammar",
+    ]
+    env = {**os.environ, "CDI_CACHE_DIR": ""}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.returncode == 0 and out.stdout.split() == ["4", "6"]
