@@ -26,9 +26,12 @@ from .conftest import ALL_WORLDS, act, move_to, random_rollout
 
 @pytest.mark.parametrize("novelty", [*ALL_WORLDS, "locked+lightoff", "hole+elevated"])
 def test_check_env_is_clean(novelty: str) -> None:
-    with_time_limit = make_tabletop(novelty)
-    check_env(with_time_limit.unwrapped, skip_render_check=True)
-    check_env(with_time_limit, skip_render_check=True)
+    check_env(TabletopEnv(novelty), skip_render_check=True)
+
+
+def test_check_env_with_rendering_is_clean() -> None:
+    pytest.importorskip("matplotlib")
+    check_env(gym.make(GYM_ID, novelty="hole", render_mode="rgb_array").unwrapped)
 
 
 def test_gym_id_makes_the_world_with_its_horizon() -> None:
@@ -173,10 +176,16 @@ def test_can_released_over_the_table_lands_on_it_without_success() -> None:
     assert (reward, terminated) == (0.0, False)
 
 
-def test_held_can_collides_with_a_bin_wall_but_the_open_gripper_passes_over_it() -> None:
+def test_held_can_collides_with_a_bin_wall_but_the_open_gripper_passes_through_the_can() -> None:
     env = TabletopEnv()
     env.reset(seed=5)
-    _grasp(env)
+    gp = _grasp_point(env)
+    move_to(env, (gp[0], gp[1], 0.2), -1.0)
+    move_to(env, gp, -1.0)
+    move_to(env, (gp[0], gp[1] + 0.02, gp[2]), -1.0)  # the fingers straddle a resting can
+    assert env.gripper_position == pytest.approx((gp[0], gp[1] + 0.02, gp[2]))
+    move_to(env, gp, -1.0)
+    act(env, 0, 0, 0, 1.0)
     wall_inner = env.config.pick_center[0] + env.config.bin_half[0]
     move_to(env, (0.0, env.gripper_position[1], env.gripper_position[2]), 1.0)
     can_edge = env.can_position[0] + env.config.can_radius
@@ -303,7 +312,7 @@ def test_every_novelty_changes_the_geometry(novelty: str) -> None:
     base, changed = TabletopEnv(), TabletopEnv(novelty)
     base.reset(seed=0)
     changed.reset(seed=0)
-    assert (changed.scene != base.scene) or (changed.layout.door is not None)
+    assert changed.scene != base.scene
 
 
 def test_docs_observation_table_matches_the_code() -> None:
