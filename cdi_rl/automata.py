@@ -41,6 +41,7 @@ from cdi_rl.ltl import (
     evaluate_now,
     holds_empty,
     neg,
+    normal_form,
     progress,
     simplify,
     to_str,
@@ -254,9 +255,10 @@ def progression_automaton(
 ) -> Automaton:
     """Translate any LTLf formula into a DFA by progression.
 
-    States are the formulas :func:`~cdi_rl.ltl.progress` reaches from ``formula``, simplified
-    and deduplicated; with ``minimize`` they are merged into the minimal DFA over letters that
-    are any subset of the formula's atomic formulas. Cost: ``O(states · 2^atoms)``.
+    States are the formulas :func:`~cdi_rl.ltl.progress` reaches from ``formula``, put in
+    :func:`~cdi_rl.ltl.normal_form` and deduplicated; with ``minimize`` they are merged into
+    the minimal DFA over letters that are any subset of the formula's atomic formulas.
+    Cost: ``O(states · 2^atoms)``.
 
     :raises InputError: more than ``max_atoms`` atomic formulas or ``max_states`` states.
     """
@@ -266,7 +268,7 @@ def progression_automaton(
             f"{len(atoms)} atomic formulas exceed max_atoms={max_atoms}: the progression "
             "translator enumerates letters; use chain_automaton for plan formulas"
         )
-    states, rows = _explore(simplify(formula), atoms, max_states)
+    states, rows = _explore(normal_form(simplify(formula)), atoms, max_states)
     accepting = np.array([holds_empty(s) for s in states], dtype=bool)
     classes = _refine(rows, accepting) if minimize else np.arange(len(states))
     return _build(atoms, states, rows, accepting, classes)
@@ -286,7 +288,7 @@ def _explore(
         targets = []
         for bits in range(1 << len(rel)):
             letter = frozenset(atoms[j] for t, j in enumerate(rel) if bits >> t & 1)
-            nxt = progress(psi, letter)
+            nxt = normal_form(progress(psi, letter))
             if nxt not in index:
                 if len(states) >= max_states:
                     raise InputError(f"progression reached more than max_states={max_states}")

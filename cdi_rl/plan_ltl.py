@@ -74,7 +74,11 @@ def chain_formula(checkpoints: Sequence[Formula], invariant: Formula = TRUE) -> 
     """
     chain: Formula = TRUE
     for label in reversed(checkpoints):
-        chain = Eventually(label if chain == TRUE else conj((label, Next(chain))))
+        if chain == TRUE:
+            chain = Eventually(label)
+        else:
+            head = label.args if isinstance(label, And) else (label,)
+            chain = Eventually(And((*head, Next(chain))) if label != TRUE else Next(chain))
     if invariant == TRUE:
         return chain
     return Always(invariant) if chain == TRUE else And((Always(invariant), chain))

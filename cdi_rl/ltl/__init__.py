@@ -25,7 +25,16 @@ from cdi_rl.ltl.ast import (
     children,
     subformulas,
 )
-from cdi_rl.ltl.progression import ALIVE, END, conj, disj, neg, progress, simplify
+from cdi_rl.ltl.progression import (
+    ALIVE,
+    END,
+    conj,
+    disj,
+    neg,
+    normal_form,
+    progress,
+    simplify,
+)
 from cdi_rl.ltl.semantics import Letter, evaluate_atomic, evaluate_now, holds, holds_empty
 from cdi_rl.ltl.syntax import KEYWORDS, format_number, parse, to_str
 
@@ -61,6 +70,7 @@ __all__ = [
     "holds",
     "holds_empty",
     "neg",
+    "normal_form",
     "parse",
     "progress",
     "simplify",

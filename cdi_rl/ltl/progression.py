@@ -8,8 +8,11 @@ trace ends here").
 
 :func:`conj`, :func:`disj` and :func:`neg` build simplified formulas: nested ``&``/``|``
 flattened, constants folded, duplicates removed, arguments sorted, ``p & !p`` folded to
-``false``, negation pushed inwards (``!X φ = WX !φ``, ``!F φ = G !φ``; ``!(φ U ψ)`` stays). Equal
-progressed formulas are then equal objects, which keeps the progression automaton finite.
+``false``, negation pushed inwards (``!X φ = WX !φ``, ``!F φ = G !φ``; ``!(φ U ψ)`` stays).
+:func:`normal_form` goes further: the minimal disjunctive normal form over *units* (atomic
+formulas, their negations and temporal subformulas), contradictory and absorbed cubes removed.
+There are finitely many such forms over the finitely many units progression can reach, so
+progression to normal forms always terminates.
 """
 
 from __future__ import annotations
@@ -36,7 +39,7 @@ from cdi_rl.ltl.ast import (
 from cdi_rl.ltl.semantics import Letter, evaluate_atomic
 from cdi_rl.ltl.syntax import to_str
 
-__all__ = ["ALIVE", "END", "conj", "disj", "neg", "progress", "simplify"]
+__all__ = ["ALIVE", "END", "conj", "disj", "neg", "normal_form", "progress", "simplify"]
 
 ALIVE = Eventually(TRUE)
 """``F true``: the trace has at least one more position."""
@@ -137,3 +140,40 @@ def progress(formula: Formula, letter: Letter) -> Formula:
         return conj((progress(formula.arg, letter), formula))
     now = progress(formula.right, letter)
     return disj((now, conj((progress(formula.left, letter), formula))))
+
+
+_Cube = frozenset[Formula]
+
+
+def normal_form(formula: Formula) -> Formula:
+    """Return an equivalent disjunction of conjunctions of units, canonically ordered.
+
+    Cubes holding a unit and its negation, or both ``F true`` and ``G false``, are dropped;
+    a cube that contains another one is absorbed.
+    """
+    cubes = _dnf(formula)
+    kept = [c for c in cubes if not any(other < c for other in cubes)]
+    return disj(conj(sorted(c, key=to_str)) for c in kept)
+
+
+def _dnf(formula: Formula) -> set[_Cube]:
+    if isinstance(formula, Const):
+        return {frozenset()} if formula.value else set()
+    if isinstance(formula, Or):
+        return set().union(*(_dnf(a) for a in formula.args))
+    if isinstance(formula, And):
+        cubes: set[_Cube] = {frozenset()}
+        for arg in formula.args:
+            cubes = {c | d for c in cubes for d in _dnf(arg) if _consistent(c | d)}
+        return cubes
+    if isinstance(formula, Implies):
+        return _dnf(disj((neg(formula.left), formula.right)))
+    if isinstance(formula, Not) and isinstance(formula.arg, Not | And | Or | Implies | Const):
+        return _dnf(neg(formula.arg))
+    return {frozenset({formula})}
+
+
+def _consistent(cube: _Cube) -> bool:
+    if ALIVE in cube and END in cube:
+        return False
+    return not any(isinstance(u, Not) and u.arg in cube for u in cube)

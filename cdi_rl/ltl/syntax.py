@@ -4,14 +4,14 @@ The grammar, loosest binding first: ``->`` (right-associative), ``|``, ``&``, ``
 (right-associative), the prefix operators ``!``, ``X``, ``WX``, ``F``, ``G``, then atoms,
 comparisons, ``true``, ``false`` and parentheses. An atom is written PDDL-style, ``(at can
 table)``, or as a bare name, ``light-on``; a comparison is ``(level tank) <= 3/2`` with an
-integer, decimal or ``p/q`` constant. The keywords cannot name a predicate or a nullary atom
-(objects may use them).
+integer, decimal or ``p/q`` constant. The keywords cannot be used as names.
 
 :func:`to_str` prints the canonical text: ``parse(to_str(f)) == f`` for every formula ``f``.
 """
 
 from __future__ import annotations
 
+import re
 from fractions import Fraction
 from functools import lru_cache
 
@@ -160,8 +160,11 @@ def _syntax_error(text: str, e: UnexpectedInput, path: str | None) -> InputError
         what = f"unexpected character {text[e.pos_in_stream or 0]!r}"
     else:
         what = f"unexpected {str(token)!r}" if token is not None else "unexpected input"
-        if token is not None and str(token) in KEYWORDS:
-            what += f" ({token} is a keyword and cannot name an atom)"
+        before = re.findall(r"[A-Za-z_]+", text[: getattr(e, "pos_in_stream", None) or 0])
+        for word in (str(token), before[-1] if before else ""):
+            if word in KEYWORDS:
+                what += f" ({word} is a keyword and cannot name an atom)"
+                break
     return InputError(f"cannot parse formula: {what}", path, e.line, e.column)
 
 
@@ -190,10 +193,17 @@ def format_number(value: Number) -> str:
 _IMPLIES, _OR, _AND, _UNTIL, _UNARY, _PRIMARY = range(1, 7)
 
 
+_NAME_RE = re.compile(r"[A-Za-z_](?:[A-Za-z0-9_.@#:]|-(?!>))*")
+_OBJ_RE = re.compile(r"[A-Za-z0-9_](?:[A-Za-z0-9_.@#:]|-(?!>))*")
+
+
 def _atom_text(atom: Atom) -> str:
-    if not atom.args and atom.name not in KEYWORDS:
-        return atom.name
-    return str(atom)
+    if atom.name in KEYWORDS or not _NAME_RE.fullmatch(atom.name):
+        raise ValueError(f"{atom.name!r} cannot be written as a predicate name in a formula")
+    bad = [arg for arg in atom.args if arg in KEYWORDS or not _OBJ_RE.fullmatch(arg)]
+    if bad:
+        raise ValueError(f"{bad[0]!r} cannot be written as an object name in a formula")
+    return str(atom) if atom.args else atom.name
 
 
 @lru_cache(maxsize=65536)
@@ -232,5 +242,8 @@ def _at(formula: Formula, level: int) -> str:
 
 
 def to_str(formula: Formula) -> str:
-    """Return the canonical text of ``formula``; :func:`parse` reads it back to an equal formula."""
+    """Return the canonical text of ``formula``; :func:`parse` reads it back to an equal formula.
+
+    :raises ValueError: an atom's name is a keyword or has characters the grammar does not read.
+    """
     return _print(formula)[0]

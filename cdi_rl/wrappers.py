@@ -1,0 +1,128 @@
+"""A Gymnasium wrapper that pays an agent through a reward machine.
+
+Needs the ``rl`` extra (gymnasium).
+"""
+
+from __future__ import annotations
+
+from typing import Any, SupportsFloat
+
+import numpy as np
+
+try:
+    import gymnasium as gym
+    from gymnasium import spaces
+except ImportError as e:  # pragma: no cover - exercised only without the extra
+    raise ImportError("cdi_rl.wrappers needs gymnasium: pip install 'cdi[rl]'") from e
+
+from cdi_rl.labeling import Detector
+from cdi_rl.ltl import to_str
+from cdi_rl.reward_machine import PotentialShaping, RewardMachine
+
+__all__ = ["RewardMachineWrapper"]
+
+
+class RewardMachineWrapper(gym.Wrapper[Any, Any, Any, Any]):
+    """Track a reward machine alongside an environment and pay its rewards.
+
+    After every step the detector turns the observation and ``info`` into a symbolic state, the
+    machine moves on it, and the wrapper returns the machine's reward (plus the shaping term and
+    ``env_reward_scale`` times the environment's reward). The observation gets a one-hot of the
+    machine state: appended to a ``Box`` observation, or as key ``"rm_state"`` of a ``Dict`` one.
+    The episode ends (``terminated``) when the machine accepts or, with ``terminate_on_dead``,
+    can no longer accept. ``info`` gains ``rm_state`` (before the step), ``rm_next_state``,
+    ``rm_label`` (the true atomic formulas, as text), ``rm_label_bits`` (for replay buffers),
+    ``rm_reward``, ``rm_accepting`` and ``env_reward``. A machine whose initial state accepts
+    (a plan with no step) ends the episode at the first step with reward 0.
+
+    :param env: the environment.
+    :param rm: the reward machine.
+    :param detector: maps ``(observation, info)`` to a symbolic state; a ``vocabulary``
+        attribute, when present, is checked against the machine's atoms (warnings, once each).
+    :param shaping: potential-based shaping over machine states, or ``None``.
+    :param env_reward_scale: weight of the environment's own reward (0: ignore it).
+    :param terminate_on_dead: end the episode in a dead machine state.
+    """
+
+    def __init__(
+        self,
+        env: gym.Env[Any, Any],
+        rm: RewardMachine,
+        detector: Detector,
+        *,
+        shaping: PotentialShaping | None = None,
+        env_reward_scale: float = 0.0,
+        terminate_on_dead: bool = True,
+    ) -> None:
+        super().__init__(env)
+        if shaping is not None and len(shaping.potential) != rm.n_states:
+            raise ValueError("the shaping has a potential per state of another machine")
+        self.rm = rm
+        self.detector = detector
+        self.shaping = shaping
+        self.env_reward_scale = env_reward_scale
+        self.terminate_on_dead = terminate_on_dead
+        self.machine_state = rm.initial
+        self._dead = rm.dead
+        self.observation_space = _augmented_space(env.observation_space, rm.n_states)
+        vocabulary = getattr(detector, "vocabulary", None)
+        if vocabulary is not None:
+            rm.labels.check_vocabulary(vocabulary)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        """Reset the environment and put the machine in its initial state."""
+        obs, info = self.env.reset(seed=seed, options=options)
+        self.machine_state = self.rm.initial
+        info = {**info, "rm_state": self.machine_state}
+        return self._observe(obs), info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        """Step the environment and the machine; return the machine's reward."""
+        obs, env_reward, terminated, truncated, info = self.env.step(action)
+        before = self.machine_state
+        symbolic = self.detector(obs, info)
+        mask = self.rm.labels.mask(symbolic)
+        after, reward = self.rm.step_mask(before, mask)
+        if self.shaping is not None:
+            reward += self.shaping.reward(before, after)
+        reward += self.env_reward_scale * float(env_reward)
+        self.machine_state = after
+        accepting = after in self.rm.accepting
+        terminated = (
+            bool(terminated) or accepting or (self.terminate_on_dead and after in self._dead)
+        )
+        info = {
+            **info,
+            "rm_state": before,
+            "rm_next_state": after,
+            "rm_label": tuple(to_str(a) for i, a in enumerate(self.rm.atoms) if mask >> i & 1),
+            "rm_label_bits": self.rm.labels.unpack(mask),
+            "rm_reward": reward,
+            "rm_accepting": accepting,
+            "env_reward": env_reward,
+        }
+        return self._observe(obs), float(reward), terminated, bool(truncated), info
+
+    def _observe(self, obs: Any) -> Any:
+        one_hot = self.rm.one_hot(self.machine_state)
+        if isinstance(self.observation_space, spaces.Dict):
+            return {**obs, "rm_state": one_hot}
+        space = self.observation_space
+        flat = np.asarray(obs, dtype=space.dtype).reshape(-1)
+        return np.concatenate([flat, one_hot.astype(space.dtype)])
+
+
+def _augmented_space(space: gym.Space[Any], n_states: int) -> gym.Space[Any]:
+    one_hot = spaces.Box(0.0, 1.0, shape=(n_states,), dtype=np.float32)
+    if isinstance(space, spaces.Dict):
+        if "rm_state" in space.spaces:
+            raise ValueError("the observation space already has a key 'rm_state'")
+        return spaces.Dict({**space.spaces, "rm_state": one_hot})
+    if isinstance(space, spaces.Box):
+        dtype = np.result_type(space.dtype, np.float32)
+        low = np.concatenate([space.low.reshape(-1).astype(dtype), np.zeros(n_states, dtype)])
+        high = np.concatenate([space.high.reshape(-1).astype(dtype), np.ones(n_states, dtype)])
+        return spaces.Box(low, high, dtype=dtype)
+    raise TypeError(f"RewardMachineWrapper supports Box and Dict observations, not {space}")
