@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import collections
+import functools
 import statistics
 import time
 from collections.abc import Callable
@@ -94,7 +95,7 @@ def main() -> None:
     print(f"{'world':<10} base plan success ({args.episodes} seeded episodes) | oracle success")
     for name in WORLDS:
         base = plan_outcomes(name, args.episodes, base_plan)
-        oracle = plan_outcomes(name, args.episodes, lambda n=name: oracle_plan(n))
+        oracle = plan_outcomes(name, args.episodes, functools.partial(oracle_plan, name))
         print(f"{name:<10} {base:<45} | {oracle}")
 
 

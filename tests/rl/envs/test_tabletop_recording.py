@@ -18,6 +18,7 @@ from cdi_plan.io.transitions import iter_records
 from cdi_plan.model import parse_atom
 from cdi_rl.envs import (
     Detector,
+    TabletopEnv,
     TransitionRecorder,
     base_plan,
     make_tabletop,
@@ -107,7 +108,9 @@ def test_objects_are_extended_when_the_can_comes_into_view() -> None:
     buf = io.StringIO()
     env = TransitionRecorder(make_tabletop("lightoff"), buf)
     env.reset(seed=0)
-    move_to(env.unwrapped, (-0.3, 0.0, 0.2), -1.0)  # over the pick bin, in the dark
+    world = env.unwrapped
+    assert isinstance(world, TabletopEnv)
+    move_to(world, (-0.3, 0.0, 0.2), -1.0)  # over the pick bin, in the dark
     zone = env.unwrapped.layout.switch_zone  # type: ignore[attr-defined]
     env.step(np.zeros(4, np.float32))
     while env.unwrapped.light_on is False:  # type: ignore[attr-defined]
