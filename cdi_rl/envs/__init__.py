@@ -17,32 +17,53 @@ from cdi_rl.envs.executors import (
     run_plan,
 )
 from cdi_rl.envs.layout import WorldConfig
-from cdi_rl.envs.novelties import Novelty, get_novelty, novelty_names, register_novelty
-from cdi_rl.envs.operators import BASE_OPERATORS, BASE_PLAN, GroundOperator
+from cdi_rl.envs.novelties import (
+    Elevated,
+    Hole,
+    LightOff,
+    Locked,
+    Novelty,
+    Obstacle,
+    get_novelty,
+    novelty_names,
+    register_novelty,
+)
+from cdi_rl.envs.observation import OBS_DIM, field_slice
+from cdi_rl.envs.operators import BASE_OPERATORS, BASE_PLAN, Condition, GroundOperator, condition
 from cdi_rl.envs.oracles import base_plan, oracle_plan, register_oracle
 from cdi_rl.envs.recording import TransitionRecorder
 from cdi_rl.envs.registry import GYM_ID, make_tabletop, make_world, register_world, world_names
-from cdi_rl.envs.tabletop import TabletopEnv
+from cdi_rl.envs.tabletop import TabletopEnv, WorldSnapshot
 
 __all__ = [
     "BASE_OPERATORS",
     "BASE_PLAN",
     "GYM_ID",
+    "OBS_DIM",
+    "Condition",
     "ControllerConfig",
     "Controllers",
     "Detector",
     "DetectorConfig",
+    "Elevated",
     "ExecutionResult",
     "Executor",
     "GroundOperator",
+    "Hole",
+    "LightOff",
+    "Locked",
     "Novelty",
+    "Obstacle",
     "PlanResult",
     "TabletopEnv",
     "TransitionRecorder",
     "WorldConfig",
+    "WorldSnapshot",
     "base_executors",
     "base_plan",
+    "condition",
     "execute",
+    "field_slice",
     "get_novelty",
     "make_tabletop",
     "make_world",
