@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cdi_plan.exceptions import InputError
 from cdi_rl.envs.geometry import Box, Cylinder, DoorPanel, Scene
 
 __all__ = ["Layout", "WorldConfig", "Zone", "build_scene", "door_panel", "sample_layout"]
@@ -65,6 +66,26 @@ class WorldConfig:
     """Box ``(x0, x1, y0, y1, z0, z1)`` the gripper starts in."""
     max_episode_steps: int = 200
     """Horizon used by :func:`cdi_rl.envs.make_tabletop` (a truncation, not a termination)."""
+
+    def __post_init__(self) -> None:
+        """Reject sizes that would break the kinematics.
+
+        :raises InputError: a non-positive size, or a step long enough to jump through a wall
+            (collisions are tested at the end of each move, so a step must stay below the thinnest
+            wall plus the gripper's diameter).
+        """
+        sizes = (self.max_step, self.gripper_radius, self.gripper_half_height, self.can_radius,
+                 self.can_height, self.wall_thickness, self.wall_height)  # fmt: skip
+        if min(sizes) <= 0.0:
+            raise InputError("every size and the step of a WorldConfig must be positive")
+        limit = self.wall_thickness + 2 * self.gripper_radius
+        if self.max_step >= limit:
+            raise InputError(
+                f"max_step {self.max_step} lets the gripper jump through a wall: keep it below "
+                f"wall_thickness + 2 * gripper_radius = {limit:g}"
+            )
+        if self.max_episode_steps < 1:
+            raise InputError(f"max_episode_steps must be at least 1, got {self.max_episode_steps}")
 
 
 @dataclass(frozen=True, slots=True)

@@ -120,3 +120,12 @@ def test_elevated_oracle_adapts_to_the_bin_height(height: float) -> None:
     detector = Detector()
     assert all(run_plan(env, oracle_plan("elevated"), detector, seed=s).success for s in range(20))
     assert not run_plan(env, base_plan(), detector, seed=0).success
+
+
+def test_world_config_rejects_sizes_that_break_the_kinematics() -> None:
+    with pytest.raises(InputError, match="jump through a wall"):
+        WorldConfig(max_step=0.05)
+    with pytest.raises(InputError, match="positive"):
+        WorldConfig(can_radius=0.0)
+    with pytest.raises(InputError, match="max_episode_steps"):
+        WorldConfig(max_episode_steps=0)
