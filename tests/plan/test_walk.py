@@ -290,7 +290,8 @@ def test_console_script_runs_without_traceback(tmp_path: Path) -> None:
 
 def test_importing_cdi_plan_does_not_import_unified_planning() -> None:
     code = (
-        "import sys, cdi_plan, cdi_plan.planning, cdi_plan.cli.walk\n"
+        "import sys, cdi_plan, cdi_plan.planning, cdi_plan.cli.walk, cdi_plan.evaluate\n"
+        "import cdi_plan.cli.evaluate, cdi_plan.planning.retype\n"
         "bad = [m for m in ('unified_planning', 'up_enhsp', 'torch') if m in sys.modules]\n"
         "assert not bad, bad"
     )
