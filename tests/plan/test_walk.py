@@ -136,10 +136,10 @@ def test_episode_length_bounds_episodes() -> None:
     assert set(sizes.values()) <= {1, 2, 3, 4} and max(sizes.values()) == 4
     firsts = [r for r in records if "objects" in r]
     assert len(firsts) == len(sizes)
-    # episodes cycle through the problems: their object sets alternate
-    assert (
-        firsts[0]["objects"] != firsts[2]["objects"] or firsts[1]["objects"] != firsts[2]["objects"]
-    )
+    names = [{str(o.name).lower() for o in pddl.parse_problem(p).objects} for p in problems]
+    for k, rec in enumerate(firsts):  # episode k walks problem k mod 3
+        assert set(rec["objects"]) == names[k % len(problems)]
+        assert rec["episode"] == str(k)
 
 
 def test_numbers_are_exact_and_costs_come_from_the_metric() -> None:
@@ -188,12 +188,15 @@ def test_output_file_is_readable_by_the_transition_reader(tmp_path: Path) -> Non
     domain = FIXTURES / "domains" / "depots"
     out = tmp_path / "walk.jsonl"
     args = [str(domain / "domain.pddl"), str(domain / "p01.pddl"), "-n", "30", "-o", str(out)]
+    args += ["--problem", str(domain / "p02.pddl"), "--episode-length", "10", "--seed", "3"]
     res = CliRunner().invoke(main, args)
     assert res.exit_code == 0, res.output
     assert "wrote 30 transitions" in res.stderr
     with out.open() as f:
         records = list(transitions.iter_records(f, str(out)))
     assert len(records) == 30
+    assert [r.transition.episode for r in records[::10]] == ["0", "1", "2"]
+    assert records[0].objects != records[10].objects  # p01, then p02
     assert [p.name for p in tmp_path.iterdir()] == ["walk.jsonl"]
 
 
@@ -298,7 +301,7 @@ def test_importing_cdi_plan_does_not_import_unified_planning() -> None:
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
-@given(st.fractions().filter(lambda f: True), st.integers(0, 6), st.integers(0, 6))
+@given(st.fractions(), st.integers(0, 6), st.integers(0, 6))
 def test_format_number_is_exact_for_finite_decimals(f: Fraction, twos: int, fives: int) -> None:
     value = Fraction(f.numerator, 2**twos * 5**fives)
     text = walk_mod.format_number(value)
