@@ -11,7 +11,8 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from fractions import Fraction
 
-from cdi_plan.model import Atom, Number, State, is_variable
+from cdi_plan.model import Atom, FluentMap, Number, State, is_variable
+from cdi_plan.numeric import NumericCondition, NumericEffect
 
 __all__ = ["OBJECT", "Domain", "Operator", "Signature", "ground", "substitute"]
 
@@ -45,6 +46,8 @@ class Operator:
     :ivar cost: the action cost (``None``: no cost, i.e. 1 for a planner).
     :ivar excluded: groundings (one constant per parameter) ruled out by failed executions;
         printed as ``(not (= ?p obj))`` (or a conjunction of equalities for several parameters).
+    :ivar numeric_precondition: numeric conditions over lifted fluents.
+    :ivar numeric_effect: numeric effects, evaluated in the pre-state.
     """
 
     name: str
@@ -55,6 +58,8 @@ class Operator:
     delete: frozenset[Atom] = frozenset()
     cost: Number | None = None
     excluded: frozenset[tuple[str, ...]] = field(default_factory=frozenset)
+    numeric_precondition: tuple[NumericCondition, ...] = ()
+    numeric_effect: tuple[NumericEffect, ...] = ()
 
     @property
     def variables(self) -> tuple[str, ...]:
@@ -72,7 +77,18 @@ class Operator:
         for atoms in (self.precondition, self.negative_precondition, self.add, self.delete):
             for atom in atoms:
                 terms.update(a for a in atom.args if not is_variable(a))
+        for fluent in self.fluents():
+            terms.update(a for a in fluent.args if not is_variable(a))
         return frozenset(terms)
+
+    def fluents(self) -> frozenset[Atom]:
+        """Return every lifted fluent of the numeric conditions and effects."""
+        out: set[Atom] = set()
+        for c in self.numeric_precondition:
+            out |= c.expr.fluents()
+        for e in self.numeric_effect:
+            out |= e.expr.fluents() | {e.fluent}
+        return frozenset(out)
 
     def with_cost(self, cost: Number | None) -> Operator:
         """Return a copy with another cost."""
@@ -91,17 +107,32 @@ class Operator:
         if args in self.excluded:
             return False
         b = self.binding(args)
-        return all(ground(a, b) in state.facts for a in self.precondition) and not any(
-            ground(a, b) in state.facts for a in self.negative_precondition
+        return (
+            all(ground(a, b) in state.facts for a in self.precondition)
+            and not any(ground(a, b) in state.facts for a in self.negative_precondition)
+            and all(c.substitute(b).holds(state.fluents) for c in self.numeric_precondition)
         )
 
     def apply(self, state: State, args: tuple[str, ...]) -> State:
-        """Return the successor of ``state`` (delete, then add; fluents unchanged)."""
+        """Return the successor of ``state`` (delete, then add; numeric effects read ``state``).
+
+        A numeric effect whose value is unknown makes its fluent unknown.
+        """
         b = self.binding(args)
         facts = (state.facts - {ground(a, b) for a in self.delete}) | {
             ground(a, b) for a in self.add
         }
-        return State(frozenset(facts), state.fluents)
+        if not self.numeric_effect:
+            return State(frozenset(facts), state.fluents)
+        values: dict[Atom, Number] = dict(state.fluents)
+        for effect in self.numeric_effect:
+            e = effect.substitute(b)
+            new = e.new_value(state.fluents)
+            if new is None:
+                values.pop(e.fluent, None)
+            else:
+                values[e.fluent] = new.numerator if new.denominator == 1 else new
+        return State(frozenset(facts), FluentMap(values))
 
 
 def substitute(atom: Atom, mapping: Mapping[str, str]) -> Atom:
@@ -151,6 +182,11 @@ class Domain:
     def has_costs(self) -> bool:
         """Return whether some operator carries a cost."""
         return any(op.cost is not None for op in self.operators)
+
+    @property
+    def is_numeric(self) -> bool:
+        """Return whether some operator has numeric conditions or effects."""
+        return any(op.numeric_precondition or op.numeric_effect for op in self.operators)
 
 
 def as_fraction(value: Number) -> Fraction:

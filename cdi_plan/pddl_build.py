@@ -15,12 +15,27 @@ from pddl.action import Action
 from pddl.core import Domain as PddlDomain
 from pddl.logic import Constant, Predicate, Variable
 from pddl.logic.base import And, Formula, Not
-from pddl.logic.functions import Increase, NumericFunction, NumericValue
+from pddl.logic.functions import (
+    Assign,
+    Decrease,
+    FunctionExpression,
+    GreaterEqualThan,
+    GreaterThan,
+    Increase,
+    LesserEqualThan,
+    LesserThan,
+    NumericFunction,
+    NumericValue,
+    Plus,
+    Times,
+)
+from pddl.logic.functions import EqualTo as NumericEqualTo
 from pddl.logic.predicates import EqualTo
 from pddl.requirements import Requirements
 
 from cdi_plan.domain import OBJECT, Domain, Operator, Signature
 from cdi_plan.model import Atom, Number, is_variable
+from cdi_plan.numeric import Expr, NumericCondition, NumericEffect
 
 __all__ = ["NameMap", "domain_to_pddl", "domain_to_text", "format_number"]
 
@@ -49,6 +64,13 @@ _RESERVED = frozenset(
     }
 )
 TOTAL_COST = "total-cost"
+_COMPARATORS = {
+    ">=": GreaterEqualThan,
+    ">": GreaterThan,
+    "<=": LesserEqualThan,
+    "<": LesserThan,
+    "=": NumericEqualTo,
+}
 
 
 class NameMap:
@@ -152,6 +174,37 @@ class _Builder:
         name = self.names(kind, sig.name)
         return Predicate(name, *terms) if kind == "predicate" else NumericFunction(name, *terms)
 
+    def fluent(self, atom: Atom, var_types: dict[str, str]) -> NumericFunction:
+        terms = [self.term(t, var_types) for t in atom.args]
+        return NumericFunction(self.names("function", atom.name), *terms)
+
+    def expr(self, expr: Expr, vt: dict[str, str]) -> FunctionExpression:
+        """Return the PDDL expression of ``expr`` (``0`` when empty)."""
+        parts: list[FunctionExpression] = []
+        for mono, coef in sorted(expr.terms, key=lambda t: (not t[0], t[0])):  # constant last
+            factors: list[FunctionExpression] = [self.fluent(f, vt) for f in mono]
+            if not factors or coef != 1:
+                factors.insert(0, _numeric_value(coef))
+            parts.append(factors[0] if len(factors) == 1 else Times(*factors))
+        if not parts:
+            return _numeric_value(0)
+        return parts[0] if len(parts) == 1 else Plus(*parts)
+
+    def condition(self, cond: NumericCondition, vt: dict[str, str]) -> Formula:
+        """Print ``expr OP 0`` as ``(OP positive-terms negated-negative-terms)``."""
+        left = Expr(tuple((m, c) for m, c in cond.expr.terms if c > 0))
+        right = Expr(tuple((m, -c) for m, c in cond.expr.terms if c < 0))
+        cls = _COMPARATORS[cond.op]
+        return cls(self.expr(left, vt), self.expr(right, vt))
+
+    def effect(self, eff: NumericEffect, vt: dict[str, str]) -> Formula:
+        """Print an effect, as ``decrease`` when every coefficient of an increase is negative."""
+        target, expr, kind = self.fluent(eff.fluent, vt), eff.expr, eff.kind
+        if kind != "assign" and expr.terms and all(c < 0 for _, c in expr.terms):
+            expr, kind = -expr, "decrease" if kind == "increase" else "increase"
+        cls = {"increase": Increase, "decrease": Decrease, "assign": Assign}[kind]
+        return cls(target, self.expr(expr, vt))
+
     def exclusion(self, op: Operator, grounding: tuple[str, ...], vt: dict[str, str]) -> Formula:
         eqs = [
             EqualTo(self.term(v, vt), self.term(c, vt))
@@ -164,9 +217,11 @@ class _Builder:
         params = [self.term(v, vt) for v, _ in op.parameters]
         pre: list[Formula] = [self.atom(a, vt) for a in sorted(op.precondition)]
         pre += [Not(self.atom(a, vt)) for a in sorted(op.negative_precondition)]
+        pre += [self.condition(c, vt) for c in sorted(op.numeric_precondition, key=str)]
         pre += [self.exclusion(op, g, vt) for g in sorted(op.excluded) if g]
         eff: list[Formula] = [self.atom(a, vt) for a in sorted(op.add)]
         eff += [Not(self.atom(a, vt)) for a in sorted(op.delete - op.add)]
+        eff += [self.effect(e, vt) for e in sorted(op.numeric_effect, key=str)]
         if self.domain.has_costs:
             cost = op.cost if op.cost is not None else 1
             eff.append(Increase(NumericFunction(TOTAL_COST), _numeric_value(cost)))
@@ -187,7 +242,7 @@ def _requirements(domain: Domain) -> set[Requirements]:
         reqs |= {Requirements.EQUALITY, Requirements.NEG_PRECONDITION}
     if domain.has_costs:
         reqs.add(Requirements.ACTION_COSTS)
-    if domain.functions:
+    if domain.functions or domain.is_numeric:
         reqs.add(Requirements.NUMERIC_FLUENTS)
     return reqs
 

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 from cdi_plan.learn.codec import AtomIndex
 from cdi_plan.learn.lifting import Lifter, variable
+from cdi_plan.learn.numeric import NumericRows
 from cdi_plan.model import Atom, Number, State
 
 __all__ = ["Accumulator", "Observation"]
@@ -81,6 +82,7 @@ class Accumulator:
     del_explained: set[Atom] = field(default_factory=set)
     del_rescuers: dict[Atom, set[Atom]] = field(default_factory=dict)
     del_banned: set[Atom] = field(default_factory=set)
+    numeric: NumericRows = field(default_factory=NumericRows)
 
     def __post_init__(self) -> None:
         if not self.param_objects:
@@ -107,20 +109,31 @@ class Accumulator:
         """Add one successful transition of this operator."""
         self.support += 1
         self.costs.add(cost)
+        self.numeric.observe(args, s, s2)
+        changed = [f for f in s.fluents.keys() | s2.fluents.keys() if s.value(f) != s2.value(f)]
         obs = (args, self.index.encode_state(s), self.index.encode_state(s2))
         if obs in self.observations:
+            self._add_constants(args, changed)
             return
         self.observations.add(obs)
         for objs, arg in zip(self.param_objects, args, strict=True):
             objs.add(arg)
-        lifter = self.lifter(args, s.facts, s2.facts)
-        missing = {o for a in s2.facts ^ s.facts for o in a.args if o not in args} - self.constants
-        if missing and not self.all_constants:
-            self.constants |= missing
-            self._recompute()
+        if self._add_constants(args, [*changed, *(s2.facts ^ s.facts)]):
             return
+        lifter = self.lifter(args, s.facts, s2.facts)
         self._filter(lifter, s, s2)
         self._explain(lifter, s, s2, obs)
+
+    def _add_constants(self, args: tuple[str, ...], changed: list[Atom]) -> bool:
+        """Make the non-argument objects of changed atoms constants; recompute if there are new."""
+        if self.all_constants:
+            return False
+        missing = {o for a in changed for o in a.args if o not in args} - self.constants
+        if not missing:
+            return False
+        self.constants |= missing
+        self._recompute()
+        return True
 
     def _filter(self, lifter: Lifter, s: State, s2: State) -> None:
         if self.pre is None or self.all_constants:

@@ -24,8 +24,9 @@ from cdi_plan.exceptions import InputError
 from cdi_plan.learn.accumulators import Accumulator
 from cdi_plan.learn.codec import AtomIndex
 from cdi_plan.learn.constraints import constrain
-from cdi_plan.learn.lifting import CanonicalEffect, canonical_effect
+from cdi_plan.learn.lifting import CanonicalEffect, canonical_effect, numeric_changes
 from cdi_plan.learn.naming import effect_names, readable_variables
+from cdi_plan.learn.numeric_model import Evidence, NumericModel, numeric_model
 from cdi_plan.learn.report import LearningReport, OperatorReport
 from cdi_plan.learn.vocabulary import Vocabulary
 from cdi_plan.model import Atom, Transition
@@ -47,6 +48,12 @@ class LearnerConfig:
     """Learn negative preconditions (atoms false in every pre-state)."""
     domain_name: str = "learned"
     """The name of the learned domain."""
+    numeric_preconditions: Literal["general", "safe"] = "general"
+    """``general``: bounds the data shows matter, relational where tight; ``safe``: every box
+    and pairwise bound of the observed pre-states (see :mod:`cdi_plan.learn.numeric`)."""
+    min_evidence: int = 3
+    """Observed states violating a numeric bound (with the boolean preconditions holding) needed
+    to keep it in ``general`` mode; one failed execution suffices."""
 
 
 class OperatorLearner:
@@ -58,6 +65,8 @@ class OperatorLearner:
         self._arities: dict[str, int] = {}  # predicate -> arity, shared with accumulators
         self._action_arities: dict[str, int] = {}
         self._index = AtomIndex()
+        self._evidence = Evidence()
+        self._numeric_cache: dict[int, tuple[tuple[object, ...], NumericModel]] = {}
         self._labelled: dict[str, Accumulator] = {}
         self._effects: dict[CanonicalEffect, Accumulator] = {}
         self._grounded: dict[Atom, Accumulator] = {}
@@ -114,6 +123,7 @@ class OperatorLearner:
             raise InputError("a failed transition ('success': false) needs its 'action'")
         self.failed += 1
         self._check_arity(t.action)
+        self._evidence.failure(t.action, t.state)
         self._failures[t.action] = self._failures.get(t.action, 0) + 1
         grounded = self._grounded.get(t.action)
         if grounded is not None and grounded.precondition() <= t.state.facts:
@@ -137,6 +147,7 @@ class OperatorLearner:
             acc = self._new(action.name, action.arity)
             self._labelled[action.name] = acc
         acc.observe(action.args, t.state, t.next_state, t.cost)
+        self._evidence.observe(t, id(acc), action.args)
         if action in self._failures and action.args:
             grounded = self._grounded.get(action)
             if grounded is None:
@@ -145,7 +156,7 @@ class OperatorLearner:
             grounded.observe((), t.state, t.next_state, t.cost)
 
     def _add_effects(self, t: Transition) -> None:
-        added, deleted = t.added, t.deleted
+        added, deleted = t.added | numeric_changes(t), t.deleted
         if not added and not deleted:
             self.unchanged += 1
             return
@@ -161,6 +172,7 @@ class OperatorLearner:
             acc = self._new("", len(order))
             self._effects[effect] = acc
         acc.observe(order, t.state, t.next_state, t.cost)
+        self._evidence.observe(t, id(acc), order)
 
     def _new(self, name: str, arity: int, all_constants: bool = False) -> Accumulator:
         return Accumulator(
@@ -220,6 +232,7 @@ class OperatorLearner:
         pre = {_rename(a, rename) for a in acc.precondition()}
         add, delete = acc.effects()
         neg = {_rename(a, rename) for a in acc.negative_precondition() if self._typed(a, types)}
+        numeric = self._numeric(acc)
         return Operator(
             name,
             params,
@@ -228,7 +241,26 @@ class OperatorLearner:
             frozenset(_rename(a, rename) for a in add),
             frozenset(_rename(a, rename) for a in delete),
             acc.costs.minimum,
+            numeric_precondition=tuple(c.substitute(rename) for c in numeric.conditions),
+            numeric_effect=tuple(e.substitute(rename) for e in numeric.effects),
         )
+
+    def _numeric(self, acc: Accumulator) -> NumericModel:
+        """Return the (cached) numeric model of an accumulator."""
+        action = next((n for n, a in self._labelled.items() if a is acc), None)
+        key = (acc.numeric.count, len(acc.constants), self._evidence.version)
+        cached = self._numeric_cache.get(id(acc))
+        if cached is not None and cached[0] == key:
+            return cached[1]
+        model = numeric_model(
+            acc,
+            self._evidence,
+            action,
+            safe=self.config.numeric_preconditions == "safe",
+            min_evidence=self.config.min_evidence,
+        )
+        self._numeric_cache[id(acc)] = (key, model)
+        return model
 
     def _typed(self, atom: Atom, param_types: list[str]) -> bool:
         """Return whether a lifted atom respects the predicate's argument types."""

@@ -12,12 +12,14 @@ import itertools
 import math
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 
-from cdi_plan.model import Atom
+from cdi_plan.model import Atom, Transition
 
 __all__ = [
+    "NUMERIC_MARK",
     "CanonicalEffect",
     "Lifter",
     "canonical_effect",
+    "numeric_changes",
     "variable",
 ]
 
@@ -78,6 +80,27 @@ class Lifter:
         """Ground a lifted atom under this binding (constants stay)."""
         b = self.binding
         return Atom(atom.name, tuple(b.get(t, t) for t in atom.args))
+
+
+NUMERIC_MARK = "\x00"
+"""Prefix of the pseudo-atoms that stand for numeric changes in an effect's key."""
+
+
+def numeric_changes(t: Transition) -> frozenset[Atom]:
+    """Return pseudo-atoms for the fluents a transition changes: ``+f``, ``-f`` or ``=f``.
+
+    ``=`` marks a fluent that became known or unknown. They make numeric changes part of an
+    effect's identity (and its parameters) in effects mode.
+    """
+    s, s2 = t.state, t.next_state
+    out = []
+    for f in s.fluents.keys() | s2.fluents.keys():
+        before, after = s.value(f), s2.value(f)
+        if before == after:
+            continue
+        sign = "=" if before is None or after is None else ("+" if after > before else "-")
+        out.append(Atom(NUMERIC_MARK + sign + f.name, f.args))
+    return frozenset(out)
 
 
 CanonicalEffect = tuple[tuple[str, ...], frozenset[Atom], frozenset[Atom]]

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from cdi_plan.domain import OBJECT
-from cdi_plan.learn.lifting import CanonicalEffect
+from cdi_plan.learn.lifting import NUMERIC_MARK, CanonicalEffect
 
 __all__ = ["effect_name", "effect_names", "readable_variables"]
 
@@ -32,13 +32,20 @@ def readable_variables(types: Sequence[str]) -> dict[str, str]:
 def effect_name(effect: CanonicalEffect) -> str:
     """Name an operator after its effect: added predicates, then ``not-`` deleted ones.
 
-    ``add (holding ?b), del (clear ?b) (ontable ?b)`` gives ``holding-not-clear-ontable``.
+    ``add (holding ?b), del (clear ?b) (ontable ?b)`` gives ``holding-not-clear-ontable``;
+    numeric changes come last: ``at-not-at-decrease-fuel``.
     """
     _, add, delete = effect
-    adds = sorted({a.name for a in add})
+    numeric = sorted({_numeric_word(a.name) for a in add if a.name.startswith(NUMERIC_MARK)})
+    adds = sorted({a.name for a in add if not a.name.startswith(NUMERIC_MARK)})
     dels = sorted({a.name for a in delete})
-    parts = [*adds, *(["not", *dels] if dels else [])]
+    parts = [*adds, *(["not", *dels] if dels else []), *numeric]
     return "-".join(parts) or "noop"
+
+
+def _numeric_word(name: str) -> str:
+    verb = {"+": "increase", "-": "decrease", "=": "assign"}[name[1]]
+    return f"{verb}-{name[2:]}"
 
 
 def effect_names(effects: Sequence[CanonicalEffect]) -> list[str]:

@@ -1,0 +1,311 @@
+"""Numeric observations of one operator, and the numeric preconditions they support.
+
+Preconditions are chosen to generalise beyond the training range. For every fluent ``x`` of the
+operator that some action changes (*dynamic*; a bound on a fluent no action changes would only
+copy the problem's value), and for each direction (lower, upper), the candidates are the plain
+bound ``x >= min`` / ``x <= max`` and the relational bounds ``x ± y >= m`` / ``x ± y <= M`` with
+``y`` another fluent of the operator or a product of two, the bounds taken from the pre-states.
+The candidate that is tight in the most distinct pre-states is kept, provided the data shows it
+matters: a failed execution violates it, or, were it not a precondition, the observed states
+would show at least ``min_evidence`` executions beyond it, and show none (see
+:class:`~cdi_plan.learn.numeric_model._Support`). Without such evidence the direction stays
+unbounded.
+
+``safe`` mode instead keeps every bound that holds on the data (box and pairwise sums and
+differences of all fluents: an octagon around the observed pre-states, in the spirit of N-SAM's
+convex hull).
+"""
+
+from __future__ import annotations
+
+import itertools
+import random
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+import numpy as np
+
+from cdi_plan.learn.lifting import Lifter
+from cdi_plan.learn.numeric_fit import monomial_matrix
+from cdi_plan.model import Atom, FluentMap, State
+from cdi_plan.numeric import Expr, Monomial, NumericCondition
+
+__all__ = ["Grounded", "NumericRows", "changed_fluents", "choose_conditions", "common_features"]
+
+Values = dict[Atom, Fraction]
+
+
+@dataclass(slots=True)
+class NumericRows:
+    """Distinct ``(grounding, pre fluents, post fluents)`` of one operator's observations.
+
+    At most ``limit`` rows are kept (a uniform reservoir sample beyond that); they are lifted when
+    a model is asked for, with the operator's constants of that moment.
+    """
+
+    limit: int = 5000
+    rows: list[tuple[tuple[str, ...], FluentMap, FluentMap]] = field(default_factory=list)
+    seen: set[tuple[tuple[str, ...], FluentMap, FluentMap]] = field(default_factory=set)
+    count: int = 0
+    _rng: random.Random = field(default_factory=lambda: random.Random(0))
+    _cache: tuple[frozenset[str], int, list[tuple[Values, Values]]] | None = None
+    _replaced: int = 0
+
+    def observe(self, args: tuple[str, ...], s: State, s2: State) -> None:
+        """Add the fluent values of one transition."""
+        if not s.fluents and not s2.fluents:
+            return
+        row = (args, s.fluents, s2.fluents)
+        if row in self.seen:
+            return
+        self.count += 1
+        if len(self.rows) < self.limit:
+            self.rows.append(row)
+            self.seen.add(row)
+            return
+        j = self._rng.randrange(self.count)
+        if j < self.limit:
+            self.seen.discard(self.rows[j])
+            self.rows[j] = row
+            self.seen.add(row)
+            self._replaced += 1
+
+    def lifted(self, constants: frozenset[str]) -> list[tuple[Values, Values]]:
+        """Return the rows as lifted ``(pre, post)`` values.
+
+        Only the rows new since the last call with the same constants are lifted.
+        """
+        cached = self._cache
+        if cached is not None and cached[0] == constants and cached[1] == self._replaced:
+            out = cached[2]
+        else:
+            out = []
+        for args, pre, post in self.rows[len(out) :]:
+            lifter = Lifter(args, constants)
+            out.append((_lifted(lifter, pre), _lifted(lifter, post)))
+        self._cache = (constants, self._replaced, out)
+        return list(out)
+
+
+def changed_fluents(rows: Sequence[tuple[Values, Values]]) -> list[Atom]:
+    """Return the lifted fluents whose value differs before and after in some row."""
+    out: set[Atom] = set()
+    for pre, post in rows:
+        out.update(f for f in pre.keys() | post.keys() if pre.get(f) != post.get(f))
+    return sorted(out)
+
+
+def common_features(rows: Sequence[tuple[Values, Values]]) -> list[Atom]:
+    """Return the lifted fluents known in every pre-state."""
+    if not rows:
+        return []
+    common = set(rows[0][0])
+    for pre, _ in rows[1:]:
+        common &= pre.keys()
+    return sorted(common)
+
+
+def _lifted(lifter: Lifter, fluents: FluentMap) -> Values:
+    out: Values = {}
+    for fluent, value in fluents.items():
+        for lifted in lifter.lift(fluent):
+            out[lifted] = Fraction(value)
+    return out
+
+
+@dataclass(frozen=True, slots=True)
+class Grounded:
+    """Float feature values where the operator could have been executed, for evidence.
+
+    :ivar values: one row per (sampled state, binding satisfying the boolean preconditions),
+        one column per monomial.
+    :ivar executed: whether the operator was executed with that binding there.
+    :ivar failed: the monomial values of failed executions (boolean preconditions holding).
+    """
+
+    values: np.ndarray
+    executed: np.ndarray
+    failed: np.ndarray
+
+
+@dataclass(frozen=True, slots=True)
+class _Candidate:
+    coefs: tuple[tuple[int, int], ...]  # (monomial index, +1/-1)
+    op: str  # ">=" or "<="
+    snapped: bool  # the bound is 0, not the data's extreme
+
+    def vector(self, width: int) -> np.ndarray:
+        v = np.zeros(width)
+        for j, c in self.coefs:
+            v[j] = c
+        return v
+
+
+def choose_conditions(
+    rows: Sequence[tuple[Values, Values]],
+    monos: Sequence[Monomial],
+    dynamic: Callable[[Atom], bool],
+    grounded: Grounded | None,
+    *,
+    safe: bool = False,
+    min_evidence: float = 3.0,
+) -> tuple[NumericCondition, ...]:
+    """Return the numeric preconditions the rows support (see the module docstring).
+
+    :param monos: the monomials over the features known in every pre-state (degree 1 first).
+    :param dynamic: whether a lifted fluent is changed by some action.
+    :param grounded: the evidence; ``None`` with ``safe``.
+    """
+    pres = [pre for pre, _ in rows]
+    if not pres or not monos:
+        return ()
+    data = monomial_matrix(pres, common_features(rows), monos)
+    exact = _ExactRows(pres, monos)
+    cands = _candidates(monos, dynamic, safe, data)
+    if safe:
+        return _finish([(c, _bound(c, exact)) for c in cands], monos)
+    assert grounded is not None
+    chosen: list[tuple[_Candidate, Fraction]] = []
+    mask = np.ones(len(grounded.executed), dtype=bool)
+    fmask = np.ones(len(grounded.failed), dtype=bool)
+    while len(chosen) < 2 * len(monos):
+        best = _best(cands, data, grounded, mask, fmask, min_evidence)
+        if best is None:
+            break
+        cand, bound = best[0], _bound(best[0], exact)
+        chosen.append((cand, bound))
+        cands.remove(cand)
+        mask &= _satisfies(cand, bound, grounded.values)
+        fmask &= _satisfies(cand, bound, grounded.failed)
+    return _finish(chosen, monos)
+
+
+class _ExactRows:
+    """Exact monomial values of the pre-states, computed only for the columns asked for."""
+
+    def __init__(self, pres: Sequence[Values], monos: Sequence[Monomial]) -> None:
+        self.pres, self.monos = pres, monos
+        self._cols: dict[int, list[Fraction]] = {}
+
+    def column(self, j: int) -> list[Fraction]:
+        col = self._cols.get(j)
+        if col is None:
+            col = []
+            for p in self.pres:
+                v = Fraction(1)
+                for f in self.monos[j]:
+                    v *= p[f]
+                col.append(v)
+            self._cols[j] = col
+        return col
+
+
+def _candidates(
+    monos: Sequence[Monomial], dynamic: Callable[[Atom], bool], safe: bool, data: np.ndarray
+) -> list[_Candidate]:
+    singles = [j for j, m in enumerate(monos) if len(m) == 1]
+    out: list[_Candidate] = []
+    for i in singles:
+        x = monos[i][0]
+        if not safe and not dynamic(x):
+            continue
+        exprs: list[tuple[tuple[int, int], ...]] = [((i, 1),)]
+        for j, m in enumerate(monos):
+            if j != i and x not in m and not (safe and len(m) > 1):
+                exprs += [((i, 1), (j, 1)), ((i, 1), (j, -1))]
+        if not safe and len(singles) <= 8:
+            for j, k in itertools.combinations([j for j in singles if j != i], 2):
+                for sj, sk in itertools.product((1, -1), repeat=2):
+                    exprs.append(((i, 1), (j, sj), (k, sk)))
+        for coefs in exprs:
+            for op in (">=", "<="):
+                out.append(_Candidate(tuple(sorted(coefs)), op, False))
+                extreme = _extreme(coefs, op, data)
+                if len(coefs) > 1 and not safe and (extreme > 0 if op == ">=" else extreme < 0):
+                    out.append(_Candidate(tuple(sorted(coefs)), op, True))
+    return list(dict.fromkeys(out))
+
+
+def _extreme(coefs: Sequence[tuple[int, int]], op: str, data: np.ndarray) -> float:
+    values = np.zeros(len(data))
+    for j, c in coefs:
+        values = values + c * data[:, j]
+    return float(np.min(values) if op == ">=" else np.max(values))
+
+
+def _bound(cand: _Candidate, exact: _ExactRows) -> Fraction:
+    if cand.snapped:
+        return Fraction(0)
+    cols = [(c, exact.column(j)) for j, c in cand.coefs]
+    values = [sum((c * col[r] for c, col in cols), Fraction(0)) for r in range(len(exact.pres))]
+    return min(values) if cand.op == ">=" else max(values)
+
+
+def _satisfies(cand: _Candidate, bound: Fraction, matrix: np.ndarray) -> np.ndarray:
+    if len(matrix) == 0:
+        return np.zeros(0, dtype=bool)
+    values = matrix @ cand.vector(matrix.shape[1])
+    slack = 1e-9 * max(1.0, abs(float(bound)))
+    if cand.op == ">=":
+        return np.asarray(values >= float(bound) - slack)
+    return np.asarray(values <= float(bound) + slack)
+
+
+def _best(
+    cands: list[_Candidate],
+    data: np.ndarray,
+    grounded: Grounded,
+    mask: np.ndarray,
+    fmask: np.ndarray,
+    need: float,
+) -> tuple[_Candidate, float] | None:
+    """Return the candidate with the most evidence (at least ``need``), all scored at once."""
+    if not cands:
+        return None
+    width = data.shape[1]
+    vectors = np.stack([c.vector(width) for c in cands], axis=1)  # width x C
+    lower = np.array([c.op == ">=" for c in cands])
+    extremes = np.where(lower, (data @ vectors).min(axis=0), (data @ vectors).max(axis=0))
+    bounds = np.where([c.snapped for c in cands], 0.0, extremes)
+    slack = 1e-9 * np.maximum(1.0, np.abs(bounds))
+    scores = np.zeros(len(cands))
+    rows = grounded.values[mask]
+    if len(rows):
+        values = rows @ vectors
+        inside = np.where(lower, values >= bounds - slack, values <= bounds + slack)
+        n_in = inside.sum(axis=0)
+        executed = (inside & grounded.executed[mask][:, None]).sum(axis=0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            scores = np.where(n_in > 0, (len(rows) - n_in) * executed / n_in, 0.0)
+    failed = grounded.failed[fmask] if len(grounded.failed) else grounded.failed
+    if len(failed):
+        fv = failed @ vectors
+        outside = np.where(lower, fv < bounds - slack, fv > bounds + slack)
+        scores = scores + need * outside.sum(axis=0)
+    best: tuple[_Candidate, float] | None = None
+    for cand, score in zip(cands, scores.tolist(), strict=True):
+        if score < need:
+            continue
+        key = (score, cand.snapped, -len(cand.coefs))
+        if best is None or key > (best[1], best[0].snapped, -len(best[0].coefs)):
+            best = (cand, score)
+    return best
+
+
+def _finish(
+    chosen: Sequence[tuple[_Candidate, Fraction]], monos: Sequence[Monomial]
+) -> tuple[NumericCondition, ...]:
+    out: dict[tuple[Expr, str], NumericCondition] = {}
+    for cand, bound in chosen:
+        expr = Expr.of([(monos[j], c) for j, c in cand.coefs]) + Expr.constant(-bound)
+        cond = NumericCondition(expr, cand.op)  # type: ignore[arg-type]
+        out.setdefault(_key(cond), cond)
+    return tuple(sorted(out.values(), key=str))
+
+
+def _key(cond: NumericCondition) -> tuple[Expr, str]:
+    """Identify ``e >= 0`` with ``-e <= 0``."""
+    flip = {">=": "<=", "<=": ">=", ">": "<", "<": ">", "=": "="}
+    neg = (-cond.expr, flip[cond.op])
+    return min((cond.expr, cond.op), neg, key=lambda k: (str(k[0]), k[1]))
