@@ -16,6 +16,7 @@ with and without pruning.
 from __future__ import annotations
 
 import argparse
+import json
 import random
 import statistics
 import subprocess
@@ -63,9 +64,22 @@ def raw_enhsp(domain_file: Path, problem_file: Path) -> None:
         raise RuntimeError(f"ENHSP failed on {problem_file}")
 
 
-def cli(domain_file: Path, problem_file: Path) -> None:
-    cmd = [sys.executable, "-m", "cdi_plan.cli.plan", str(domain_file), str(problem_file)]
-    subprocess.run(cmd, capture_output=True, check=True, cwd=ROOT)
+def cli(domain_file: Path, problem_file: Path) -> float:
+    """Run ``cdi-plan --json`` as a fresh process; return the engine's own seconds."""
+    cmd = [sys.executable, "-m", "cdi_plan.cli.plan", str(domain_file), str(problem_file), "--json"]
+    out = subprocess.run(cmd, capture_output=True, check=True, cwd=ROOT, text=True)
+    return float(json.loads(out.stdout)["time"])
+
+
+def timed_with_engine(fn: Callable[[], float]) -> tuple[float, float]:
+    """Return the wall-clock seconds of ``fn`` and the engine seconds it reports."""
+    start = time.perf_counter()
+    engine = fn()
+    return time.perf_counter() - start, engine
+
+
+def library(domain: Domain, problem: Problem) -> float:
+    return plan(domain, problem).time
 
 
 def ms(seconds: float) -> str:
@@ -74,34 +88,46 @@ def ms(seconds: float) -> str:
 
 def overhead_table(repeat: int) -> None:
     print(f"Table 1: median wall-clock ms over {repeat} interleaved runs (engine: enhsp)")
-    header = "problem            raw jar   library   overhead   cdi-plan   overhead     cached"
+    print("  overhead: paired median of (run / raw-jar run next to it) - 1;")
+    print("  own: wall-clock time outside the engine process (printing, files, checks, states)")
+    header = (
+        "problem            raw jar   library  overhead   own ms   cdi-plan  overhead"
+        "   own ms     cached"
+    )
     print(header)
     print("-" * len(header))
-    lib_ratios, cli_ratios = [], []
+    lib_ratios, cli_ratios, lib_own, cli_own = [], [], [], []
     for name, dfile, pfile in PROBLEMS:
         domain = read_domain(dfile)
         problem = read_problem(pfile, domain)
-        cache = PlanCache()
-        cached_planner = Planner(PlannerConfig("enhsp"), cache)
+        cached_planner = Planner(PlannerConfig("enhsp"), PlanCache())
         cached_planner.plan(domain, problem)
-        raw, lib, proc, hit = [], [], [], []
+        raw, lib, proc, hit, own_l, own_c = [], [], [], [], [], []
         for _ in range(repeat):
             raw.append(timed(partial(raw_enhsp, dfile, pfile)))
-            lib.append(timed(partial(plan, domain, problem)))
-            proc.append(timed(partial(cli, dfile, pfile)))
+            wall, engine = timed_with_engine(partial(library, domain, problem))
+            lib.append(wall)
+            own_l.append(wall - engine)
+            wall, engine = timed_with_engine(partial(cli, dfile, pfile))
+            proc.append(wall)
+            own_c.append(wall - engine)
             hit.append(timed(partial(cached_planner.plan, domain, problem)))
         r, lb, c, h = (statistics.median(x) for x in (raw, lib, proc, hit))
-        # paired: each run is compared with the raw run next to it (robust to load drift)
         lib_o = statistics.median(x / y - 1 for x, y in zip(lib, raw, strict=True))
         cli_o = statistics.median(x / y - 1 for x, y in zip(proc, raw, strict=True))
         lib_ratios.append(lib_o)
         cli_ratios.append(cli_o)
+        lib_own.append(statistics.median(own_l))
+        cli_own.append(statistics.median(own_c))
         print(
-            f"{name:16s} {ms(r)} {ms(lb)} {100 * lib_o:+9.1f}% {ms(c)} {100 * cli_o:+9.1f}% {ms(h)}"
+            f"{name:16s} {ms(r)} {ms(lb)} {100 * lib_o:+8.1f}% {ms(lib_own[-1])} {ms(c)}"
+            f" {100 * cli_o:+8.1f}% {ms(cli_own[-1])} {ms(h)}"
         )
     print(
-        f"median overhead: library {100 * statistics.median(lib_ratios):+.1f}%, "
-        f"cdi-plan {100 * statistics.median(cli_ratios):+.1f}%"
+        f"median overhead: library {100 * statistics.median(lib_ratios):+.1f}% "
+        f"({1000 * statistics.median(lib_own):.1f} ms own), cdi-plan "
+        f"{100 * statistics.median(cli_ratios):+.1f}% "
+        f"({1000 * statistics.median(cli_own):.1f} ms own)"
     )
 
 

@@ -59,12 +59,27 @@ def _json(result: PlanResult, problem: Problem, domain_file: str, problem_file: 
     show_default=True,
     help="Seconds for the engine, JVM start included.",
 )
-def main(domain_file: str, problem_file: str, as_json: bool, planner: str, timeout: float) -> None:
+@click.option(
+    "--jvm-option",
+    "jvm_options",
+    multiple=True,
+    metavar="OPT",
+    help="An option for java when ENHSP runs directly, e.g. -XX:TieredStopAtLevel=1 (repeatable).",
+)
+def main(
+    domain_file: str,
+    problem_file: str,
+    as_json: bool,
+    planner: str,
+    timeout: float,
+    jvm_options: tuple[str, ...],
+) -> None:
     """Solve PROBLEM.pddl in DOMAIN.pddl and print one (action arg ...) per line, then the cost."""
     with reporting_errors():
         domain = read_domain(domain_file)
         problem = read_problem(problem_file, domain)
-        result = Planner(PlannerConfig(planner, timeout)).plan(domain, problem)
+        config = PlannerConfig(planner, timeout, jvm_options=jvm_options)
+        result = Planner(config).plan(domain, problem)
     if as_json:
         click.echo(_json(result, problem, domain_file, problem_file))
     elif result.found:

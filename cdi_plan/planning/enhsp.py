@@ -17,6 +17,7 @@ import signal
 import subprocess
 import tempfile
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -86,8 +87,13 @@ def find_java() -> str:
     return java
 
 
-def enhsp_command(engine: str, domain_file: str, problem_file: str) -> list[str]:
+def enhsp_command(
+    engine: str, domain_file: str, problem_file: str, jvm_options: Sequence[str] = ()
+) -> list[str]:
     """Return the command line that runs ``engine`` on two files.
+
+    :param jvm_options: options for ``java`` itself, before ``-jar`` (e.g.
+        ``-XX:TieredStopAtLevel=1``, which starts small solves faster).
 
     :raises PlanningError: the engine is not a direct ENHSP engine, or Java or the jar is missing.
     """
@@ -98,7 +104,18 @@ def enhsp_command(engine: str, domain_file: str, problem_file: str) -> list[str]
         )
     jar = find_jar()
     java = find_java()
-    return [java, "-jar", str(jar), "-o", domain_file, "-f", problem_file, "-npm", *search]
+    return [
+        java,
+        *jvm_options,
+        "-jar",
+        str(jar),
+        "-o",
+        domain_file,
+        "-f",
+        problem_file,
+        "-npm",
+        *search,
+    ]
 
 
 def _kill(proc: subprocess.Popen[str]) -> None:
@@ -139,11 +156,16 @@ def _crash_reason(stdout: str, stderr: str, returncode: int) -> str:
 
 
 def run_enhsp(
-    engine: str, domain_text: str, problem_text: str, timeout: float | None = None
+    engine: str,
+    domain_text: str,
+    problem_text: str,
+    timeout: float | None = None,
+    jvm_options: Sequence[str] = (),
 ) -> RawAnswer:
     """Run a direct ENHSP engine on PDDL texts; leave no file behind.
 
     :param timeout: seconds of wall-clock time (JVM start included); ``None`` for no limit.
+    :param jvm_options: options for ``java`` itself (see :func:`enhsp_command`).
     :raises PlanningError: Java or ENHSP is missing, or Java cannot be started.
     """
     with tempfile.TemporaryDirectory(prefix="cdi-enhsp-") as tmp:
@@ -151,7 +173,7 @@ def run_enhsp(
         problem_file = os.path.join(tmp, "problem.pddl")
         Path(domain_file).write_text(domain_text, encoding="utf-8")
         Path(problem_file).write_text(problem_text, encoding="utf-8")
-        cmd = enhsp_command(engine, domain_file, problem_file)
+        cmd = enhsp_command(engine, domain_file, problem_file, jvm_options)
         start = time.perf_counter()
         try:
             proc = subprocess.Popen(

@@ -44,6 +44,10 @@ class PlannerConfig:
     check: bool = True
     """Check that the problem fits the domain before an engine call (types, predicates,
     objects)."""
+    jvm_options: tuple[str, ...] = ()
+    """Options for ``java`` when running ENHSP directly, e.g. ``("-XX:TieredStopAtLevel=1",)``
+    (client compiler only: small solves start faster; see docs/planning.md). They do not change
+    the plan, so they are not part of the cache key."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -77,9 +81,10 @@ def encode(domain: Domain, problem: Problem) -> Encoding:
     return Encoding(domain_text, problem_text, actions, objects)
 
 
-def _run(engine: str, enc: Encoding, timeout: float | None) -> RawAnswer:
+def _run(config: PlannerConfig, enc: Encoding) -> RawAnswer:
+    engine, timeout = config.engine, config.timeout
     if engine in ENHSP_SEARCH:
-        return run_enhsp(engine, enc.domain_text, enc.problem_text, timeout)
+        return run_enhsp(engine, enc.domain_text, enc.problem_text, timeout, config.jvm_options)
     from cdi_plan.planning.up_adapter import run_up
 
     return run_up(engine.removeprefix("up:"), enc.domain_text, enc.problem_text, timeout)
@@ -144,7 +149,7 @@ class Planner:
             )
         else:
             enc = encode(domain, problem)
-            result = _result(domain, problem, engine, enc, _run(engine, enc, self.config.timeout))
+            result = _result(domain, problem, engine, enc, _run(self.config, enc))
         if self.cache is not None:
             self.cache.put(engine, domain, problem, result)
         return result
@@ -157,6 +162,8 @@ def plan(
     engine: str = "enhsp",
     timeout: float | None = 60.0,
     cache: PlanCache | None = None,
+    jvm_options: tuple[str, ...] = (),
 ) -> PlanResult:
     """Plan for ``problem`` in ``domain`` with ``engine``; see :meth:`Planner.plan`."""
-    return Planner(PlannerConfig(engine, timeout), cache).plan(domain, problem)
+    config = PlannerConfig(engine, timeout, jvm_options=jvm_options)
+    return Planner(config, cache).plan(domain, problem)

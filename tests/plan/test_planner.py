@@ -337,3 +337,12 @@ def test_unknown_up_engine_says_what_to_install() -> None:
         plan(domain, problem, engine="pyperplan")
     with pytest.raises(PlanningError, match="knows no engine 'nosuch'"):
         plan(domain, problem, engine="up:nosuch")
+
+
+@pytest.mark.java
+def test_jvm_options_reach_java_and_do_not_change_the_plan() -> None:
+    domain, problem = rooms("key")
+    fast = plan(domain, problem, jvm_options=("-XX:TieredStopAtLevel=1",))
+    assert fast.found and fast.steps == plan(domain, problem).steps
+    bogus = plan(domain, problem, jvm_options=("-Xbogus",))
+    assert bogus.status is PlanStatus.ERROR and "Java Virtual Machine" in bogus.message
