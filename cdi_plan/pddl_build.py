@@ -146,6 +146,7 @@ class _Builder:
         self.domain = domain
         self.names = names
         self.constant_types = dict(domain.constants)
+        self.typed = bool(_used_types(domain))
 
     def type_name(self, t: str) -> str:
         return self.names("type", t)
@@ -159,8 +160,14 @@ class _Builder:
         return Constant(self.names("object", term), tags[0] if tags else None)
 
     def _tags(self, t: str) -> list[str]:
-        """Return the type tags of type ``t`` (none for the root type)."""
-        return [] if t == OBJECT else [self.type_name(t)]
+        """Return the type tags of type ``t``.
+
+        The root type is written ``- object`` in a typed domain (in a PDDL typed list an untyped
+        variable would take the type of the next typed one) and left out in an untyped one.
+        """
+        if t == OBJECT:
+            return [OBJECT] if self.typed else []
+        return [self.type_name(t)]
 
     def atom(self, atom: Atom, var_types: dict[str, str]) -> Predicate:
         terms = [self.term(t, var_types) for t in atom.args]
@@ -254,11 +261,13 @@ def domain_to_pddl(domain: Domain, names: NameMap | None = None) -> PddlDomain:
     b = _Builder(domain, names)
     used_types = _used_types(domain)
     parents = dict(domain.types)
-    types = {
+    types: dict[str, str | None] = {
         b.type_name(t): (b.type_name(parents[t]) if parents.get(t, OBJECT) != OBJECT else None)
         for t in sorted(used_types | set(parents))
         if t != OBJECT
     }
+    if types:
+        types[OBJECT] = None
     functions: dict[NumericFunction, None] = {
         b.signature(f, "function"): None for f in domain.functions if f.name != TOTAL_COST
     }
