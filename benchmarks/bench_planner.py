@@ -78,8 +78,11 @@ def timed_with_engine(fn: Callable[[], float]) -> tuple[float, float]:
     return time.perf_counter() - start, engine
 
 
-def library(domain: Domain, problem: Problem) -> float:
-    return plan(domain, problem).time
+def library(domain: Domain, problem: Problem, jvm: tuple[str, ...] = ()) -> float:
+    return plan(domain, problem, jvm_options=jvm).time
+
+
+C1 = ("-XX:TieredStopAtLevel=1",)
 
 
 def ms(seconds: float) -> str:
@@ -90,9 +93,10 @@ def overhead_table(repeat: int) -> None:
     print(f"Table 1: median wall-clock ms over {repeat} interleaved runs (engine: enhsp)")
     print("  overhead: paired median of (run / raw-jar run next to it) - 1;")
     print("  own: wall-clock time outside the engine process (printing, files, checks, states)")
+    print("  lib (C1): the library call with jvm_options=('-XX:TieredStopAtLevel=1',)")
     header = (
         "problem            raw jar   library  overhead   own ms   cdi-plan  overhead"
-        "   own ms     cached"
+        "   own ms     cached   lib (C1)"
     )
     print(header)
     print("-" * len(header))
@@ -102,7 +106,7 @@ def overhead_table(repeat: int) -> None:
         problem = read_problem(pfile, domain)
         cached_planner = Planner(PlannerConfig("enhsp"), PlanCache())
         cached_planner.plan(domain, problem)
-        raw, lib, proc, hit, own_l, own_c = [], [], [], [], [], []
+        raw, lib, proc, hit, own_l, own_c, c1 = [], [], [], [], [], [], []
         for _ in range(repeat):
             raw.append(timed(partial(raw_enhsp, dfile, pfile)))
             wall, engine = timed_with_engine(partial(library, domain, problem))
@@ -112,7 +116,8 @@ def overhead_table(repeat: int) -> None:
             proc.append(wall)
             own_c.append(wall - engine)
             hit.append(timed(partial(cached_planner.plan, domain, problem)))
-        r, lb, c, h = (statistics.median(x) for x in (raw, lib, proc, hit))
+            c1.append(timed(partial(library, domain, problem, C1)))
+        r, lb, c, h, fast = (statistics.median(x) for x in (raw, lib, proc, hit, c1))
         lib_o = statistics.median(x / y - 1 for x, y in zip(lib, raw, strict=True))
         cli_o = statistics.median(x / y - 1 for x, y in zip(proc, raw, strict=True))
         lib_ratios.append(lib_o)
@@ -121,7 +126,7 @@ def overhead_table(repeat: int) -> None:
         cli_own.append(statistics.median(own_c))
         print(
             f"{name:16s} {ms(r)} {ms(lb)} {100 * lib_o:+8.1f}% {ms(lib_own[-1])} {ms(c)}"
-            f" {100 * cli_o:+8.1f}% {ms(cli_own[-1])} {ms(h)}"
+            f" {100 * cli_o:+8.1f}% {ms(cli_own[-1])} {ms(h)} {ms(fast)}"
         )
     print(
         f"median overhead: library {100 * statistics.median(lib_ratios):+.1f}% "

@@ -27,8 +27,8 @@ from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field, replace
 from fractions import Fraction
 
-from cdi_plan.domain import OBJECT, Domain, Operator, Signature, ground
-from cdi_plan.exceptions import InputError
+from cdi_plan.domain import Domain, Operator, Signature, ground
+from cdi_plan.exceptions import InputError, LearningError
 from cdi_plan.learn import LearnerConfig, OperatorLearner, constrain
 from cdi_plan.model import Atom, Number, Transition, is_variable
 from cdi_plan.pddl_build import NameMap, domain_to_text
@@ -85,8 +85,10 @@ class ImaginaryDomain:
         self._learner = OperatorLearner(self.config.learner)
         self._learner.declare_objects(self.object_types)
         self._known_arity = {s.name: s.arity for s in known.predicates}
-        self._failures: list[Atom] = []
-        self._achieved: set[tuple[frozenset[Atom], frozenset[Atom]]] = set()
+        self._failures: dict[Atom, int] = {}  # known grounding -> step of its last failure
+        self._learned_failures: dict[Atom, int] = {}  # the same for learned operators
+        self._achieved: dict[tuple[frozenset[Atom], frozenset[Atom]], int] = {}  # -> last step
+        self._step = 0
         self._factors: dict[str, Fraction] = {}
         self._stable: dict[tuple[object, ...], list[tuple[Operator, str]]] = {}
         self._used_names = {op.name for op in known.operators}
@@ -101,14 +103,29 @@ class ImaginaryDomain:
         self.version += 1
 
     def fail(self, action: Atom) -> None:
-        """Record that the known operator's grounding ``action`` failed.
+        """Record that the grounding ``action`` of a known or learned operator failed.
 
-        :raises LearningError: the known domain has no such operator (name and arity).
+        A known operator is constrained (see the module documentation); a learned one gets the
+        grounding excluded until a later transition achieves its effects.
+
+        :raises LearningError: ``sigma_im`` has no operator of that name and arity.
         """
-        constrain(self.known, action, self.object_types)  # validates; the result is rebuilt
-        if action not in self._failures:
-            self._failures.append(action)
-            self._changed()
+        self._step += 1
+        if action.name in self.known_names:
+            constrain(self.known, action, self.object_types)  # validates; rebuilt later
+            previous = self._failures.get(action)
+            self._failures[action] = self._step
+            if previous is not None and all(w < previous for w in self._achieved.values()):
+                return  # the same failure again, nothing achieved since: no change
+        else:
+            op = next((o for o in self.domain().operators if o.name == action.name), None)
+            if op is None or len(op.parameters) != action.arity:
+                raise LearningError(
+                    f"cannot record the failure of {action}: sigma_im has no operator "
+                    f"{action.name!r} with {action.arity} parameter(s)"
+                )
+            self._learned_failures[action] = self._step
+        self._changed()
 
     def observe(self, transition: Transition) -> None:
         """Add one transition: a failure constrains, a success is learned from.
@@ -131,9 +148,12 @@ class ImaginaryDomain:
                     )
         before = self._learner.transitions - self._learner.unchanged
         self._learner.add(transition)
+        self._step += 1
         effect = (transition.added, transition.deleted)
-        if effect not in self._achieved and len(self._achieved) < _EFFECT_MEMORY:
-            self._achieved.add(effect)
+        if effect in self._achieved or len(self._achieved) < _EFFECT_MEMORY:
+            self._achieved[effect] = self._step
+            if self._failures or self._learned_failures:
+                self._changed()  # it may lift a carried exclusion
         if self._learner.transitions - self._learner.unchanged != before:
             self._changed()
 
@@ -158,7 +178,7 @@ class ImaginaryDomain:
 
     @property
     def failures(self) -> tuple[Atom, ...]:
-        """Return the failed groundings, in order."""
+        """Return the failed groundings of known operators, in order of first failure."""
         return tuple(self._failures)
 
     def domain(self) -> Domain:
@@ -203,15 +223,26 @@ class ImaginaryDomain:
         """Return the names of the known operators."""
         return frozenset(op.name for op in self.known.operators)
 
+    def _achieved_since(self, add: frozenset[Atom], delete: frozenset[Atom], step: int) -> bool:
+        """Return whether a transition after ``step`` added ``add`` and deleted ``delete``."""
+        return any(
+            when > step and add <= a and delete <= d for (a, d), when in self._achieved.items()
+        )
+
+    @staticmethod
+    def _ground_effect(
+        op: Operator, args: tuple[str, ...]
+    ) -> tuple[frozenset[Atom], frozenset[Atom]]:
+        b = op.binding(args)
+        add = frozenset(ground(a, b) for a in op.add)
+        return add, frozenset(ground(a, b) for a in op.delete) - add
+
     def _pending_exclusions(self, known: Domain) -> list[tuple[frozenset[Atom], frozenset[Atom]]]:
-        """Return the ground effects of failed groundings that no transition has achieved."""
+        """Return the ground effects of failed known groundings not achieved since they failed."""
         out = []
-        for action in self._failures:
-            op = known.operator(action.name)
-            b = op.binding(action.args)
-            add = frozenset(ground(a, b) for a in op.add)
-            delete = frozenset(ground(a, b) for a in op.delete) - add
-            if not any(add <= a and delete <= d for a, d in self._achieved):
+        for action, step in self._failures.items():
+            add, delete = self._ground_effect(known.operator(action.name), action.args)
+            if not self._achieved_since(add, delete, step):
                 out.append((add, delete))
         return out
 
@@ -220,6 +251,14 @@ class ImaginaryDomain:
         ops = [replace(op, name=self._stable_name(op)) for op in learned.operators]
         for add, delete in self._pending_exclusions(known):
             ops = [_carry_exclusion(op, add, delete) for op in ops]
+        by_name = {op.name: i for i, op in enumerate(ops)}
+        for action, step in self._learned_failures.items():
+            i = by_name.get(action.name)
+            if i is None or len(ops[i].parameters) != action.arity:
+                continue
+            add, delete = self._ground_effect(ops[i], action.args)
+            if not self._achieved_since(add, delete, step):
+                ops[i] = ops[i].exclude(action.args)
         return ops
 
     def _build(self) -> Domain:
@@ -302,8 +341,7 @@ def _merge_pairs(
     """Union of ``(name, type)`` pairs; a name in ``first`` keeps its entry."""
     out = dict(first)
     for name, typ in second:
-        if name not in out or (out[name] == OBJECT and typ != OBJECT and name not in dict(first)):
-            out[name] = typ
+        out.setdefault(name, typ)
     return tuple(sorted(out.items()))
 
 

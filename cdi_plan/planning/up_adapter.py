@@ -93,11 +93,18 @@ def run_up(
         not support the problem.
     """
     _import_up()
+    from unified_planning.exceptions import UPException
     from unified_planning.io import PDDLReader
 
     start = time.perf_counter()
-    problem = PDDLReader().parse_problem_string(domain_text, problem_text)
-    result = _solve(engine, problem, timeout)
+    try:
+        problem = PDDLReader().parse_problem_string(domain_text, problem_text)
+    except (UPException, SyntaxError, ValueError) as e:  # pyparsing errors are ValueErrors
+        raise PlanningError(f"unified-planning cannot read the problem: {e}") from e
+    try:
+        result = _solve(engine, problem, timeout)
+    except UPException as e:
+        raise PlanningError(f"{engine} failed: {type(e).__name__}: {e}") from e
     seconds = time.perf_counter() - start
     status = _status(result.status)
     if status is PlanStatus.FOUND:

@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from fractions import Fraction
 
-from cdi_plan.domain import Domain, Operator
+from cdi_plan.domain import Domain, Operator, ground
 from cdi_plan.exceptions import PlanningError
 from cdi_plan.io.pddl_check import is_subtype
 from cdi_plan.model import Atom, Number, State
@@ -63,13 +63,16 @@ def _why_not(op: Operator, state: State, args: tuple[str, ...]) -> str:
         return "this grounding is excluded (it failed before)"
     b = op.binding(args)
     missing = sorted(
-        str(Atom(a.name, tuple(b.get(t, t) for t in a.args)))
-        for a in op.precondition
-        if Atom(a.name, tuple(b.get(t, t) for t in a.args)) not in state.facts
+        str(a) for a in (ground(x, b) for x in op.precondition) if a not in state.facts
     )
     if missing:
-        return "precondition " + " ".join(missing) + " is false"
-    return "a negative precondition is true"
+        return f"precondition {' '.join(missing)} is false"
+    true = sorted(
+        str(a) for a in (ground(x, b) for x in op.negative_precondition) if a in state.facts
+    )
+    if true:
+        return f"negative precondition {' '.join(true)} is true"
+    return "a numeric precondition is false"
 
 
 def simulate(domain: Domain, problem: Problem, steps: Sequence[Atom]) -> tuple[State, ...]:

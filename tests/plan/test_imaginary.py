@@ -286,3 +286,28 @@ def test_planning_in_the_imaginary_domain_avoids_the_failure_then_uses_the_new_w
     assert "robot-at-not-robot-at" in names
     assert a("move", "d2", "kitchen", "lab") not in result.steps
     assert Signature("robot-at", ("room",)) in im.domain().predicates
+
+
+def test_success_before_the_failure_does_not_lift_the_carried_exclusion() -> None:
+    domain, problem = rooms()
+    im = ImaginaryDomain(domain, object_types=problem.object_types())  # type: ignore[attr-defined]
+    im.observe(crawl(KITCHEN, LAB))  # worked once, then the novelty struck
+    im.fail(a("move", "d2", "kitchen", "lab"))
+    (learned,) = [o for o in im.domain().operators if o.name not in im.known_names]
+    assert learned.excluded == {("lab", "kitchen")}
+    im.observe(crawl(KITCHEN, LAB))  # and works again afterwards
+    (learned,) = [o for o in im.domain().operators if o.name not in im.known_names]
+    assert learned.excluded == frozenset()
+
+
+def test_a_failed_learned_operator_is_excluded_until_its_effects_happen() -> None:
+    domain, problem = rooms()
+    im = ImaginaryDomain(domain, object_types=problem.object_types())  # type: ignore[attr-defined]
+    im.observe(crawl(HALL, KITCHEN))
+    (name,) = [o.name for o in im.domain().operators if o.name not in im.known_names]
+    im.fail(a(name, "lab", "kitchen"))
+    assert im.domain().operator(name).excluded == {("lab", "kitchen")}
+    im.observe(crawl(KITCHEN, LAB))
+    assert im.domain().operator(name).excluded == frozenset()
+    with pytest.raises(LearningError, match="no operator 'fly'"):
+        im.fail(a("fly", "lab"))
