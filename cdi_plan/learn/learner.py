@@ -142,6 +142,7 @@ class OperatorLearner:
         if action is None:
             raise InputError("'action' is missing: labelled mode needs it on every transition")
         self._check_arity(action)
+        _check_defined(t)
         acc = self._labelled.get(action.name)
         if acc is None:
             acc = self._new(action.name, action.arity)
@@ -296,6 +297,7 @@ class OperatorLearner:
                     else None,
                     excluded=tuple(failed),
                     unexplained=tuple(acc.unexplained()[:10]),
+                    numeric_notes=self._numeric(acc).notes,
                 )
             )
         pending = sorted(
@@ -308,6 +310,16 @@ class OperatorLearner:
             operators=tuple(ops),
             unattributed_failures=tuple(pending),
         )
+
+
+def _check_defined(t: Transition) -> None:
+    """Reject a labelled transition that makes a known fluent unknown (no effect can)."""
+    for fluent in t.state.fluents:
+        if fluent not in t.next_state.fluents:
+            raise InputError(
+                f"{fluent} is defined before {t.action} but undefined after: a numeric effect "
+                "cannot undefine a fluent; give its value in 'next_state'"
+            )
 
 
 def _source(acc: Accumulator, labelled: dict[str, Accumulator]) -> str:

@@ -284,12 +284,15 @@ def _best(
         outside = np.where(lower, fv < bounds - slack, fv > bounds + slack)
         scores = scores + need * outside.sum(axis=0)
     best: tuple[_Candidate, float] | None = None
-    for cand, score in zip(cands, scores.tolist(), strict=True):
+    best_key: tuple[float, bool, float, int] | None = None
+    for cand, score, bound in zip(cands, scores.tolist(), bounds.tolist(), strict=True):
         if score < need:
             continue
-        key = (score, cand.snapped, -len(cand.coefs))
-        if best is None or key > (best[1], best[0].snapped, -len(best[0].coefs)):
-            best = (cand, score)
+        # ties: a bound of 0, then the smallest constant (a bound relative to another fluent,
+        # such as value + 1 <= max_int, over a copy of this problem's number), then fewer terms
+        key = (round(score, 9), cand.snapped, -abs(bound), -len(cand.coefs))
+        if best_key is None or key > best_key:
+            best, best_key = (cand, score), key
     return best
 
 

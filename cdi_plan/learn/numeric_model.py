@@ -39,7 +39,7 @@ class Evidence:
         the operator and grounding executed there.
     """
 
-    pool_size: int = 250
+    pool_size: int = 500
     dynamic: set[str] = field(default_factory=set)
     decreased: set[str] = field(default_factory=set)
     pool: list[tuple[State, int, tuple[str, ...], _Index, _Index]] = field(default_factory=list)

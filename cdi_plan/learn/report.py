@@ -30,6 +30,8 @@ class OperatorReport:
     """Groundings ruled out by failed executions."""
     unexplained: tuple[str, ...]
     """Observations the learned effects do not reproduce (at most 10): non-STRIPS data."""
+    numeric_notes: tuple[str, ...] = ()
+    """Numeric trouble: fluents with no consistent effect, effects fitted on too little data."""
 
 
 @dataclass(frozen=True, slots=True)
