@@ -46,7 +46,7 @@ from cdi_rl.ltl import (
     simplify,
     to_str,
 )
-from cdi_rl.plan_ltl import PlanFormula, chain_formula
+from cdi_rl.plan_ltl import PlanFormula, chain_suffixes
 
 __all__ = [
     "Automaton",
@@ -72,7 +72,8 @@ class Edge:
 class Automaton:
     """A complete DFA over letters (symbolic states, or sets of true atomic formulas).
 
-    :ivar atoms: the atomic formulas the guards read, in a fixed order.
+    :ivar atoms: the atomic formulas the guards read, in a fixed order (checked when a
+        :class:`~cdi_rl.reward_machine.RewardMachine` compiles the guards).
     :ivar states: for each state, the formula the rest of the trace must satisfy.
     :ivar initial: the initial state.
     :ivar accepting: the accepting states.
@@ -89,12 +90,9 @@ class Automaton:
         n = len(self.states)
         if not 0 <= self.initial < n or any(not 0 <= u < n for u in self.accepting):
             raise ValueError("initial and accepting states must be state indices")
-        known = set(self.atoms)
         for edge in self.edges:
             if not (0 <= edge.source < n and 0 <= edge.target < n):
-                raise ValueError(f"edge {edge} leaves the automaton")
-            if not set(atomics(edge.guard)) <= known:
-                raise ValueError(f"guard {to_str(edge.guard)} reads an atom not in atoms")
+                raise ValueError(f"edge {edge.source} -> {edge.target} leaves the automaton")
 
     @property
     def formula(self) -> Formula:
@@ -177,7 +175,7 @@ def chain_automaton(checkpoints: Sequence[Formula], invariant: Formula = TRUE) -
     order: dict[Atomic, None] = {}
     for f in (invariant, *checkpoints):
         order.update(dict.fromkeys(atomics(f)))
-    states = [chain_formula(checkpoints[i:], invariant) for i in range(k + 1)]
+    states = chain_suffixes(checkpoints, invariant)
     edges: list[Edge] = []
     keep, sink = (TRUE, None) if invariant == TRUE else (invariant, k + 1)
     for i, label in enumerate(checkpoints):

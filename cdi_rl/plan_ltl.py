@@ -32,7 +32,14 @@ from cdi_rl.ltl import (
     evaluate_now,
 )
 
-__all__ = ["NumericMode", "PlanFormula", "chain_formula", "plan_formula", "step_label"]
+__all__ = [
+    "NumericMode",
+    "PlanFormula",
+    "chain_formula",
+    "chain_suffixes",
+    "plan_formula",
+    "step_label",
+]
 
 NumericMode = Literal["bound", "equal", "none"]
 """How a changed numeric fluent enters a label: see :func:`plan_formula`."""
@@ -72,16 +79,24 @@ def chain_formula(checkpoints: Sequence[Formula], invariant: Formula = TRUE) -> 
     The ``G`` conjunct is dropped when ``invariant`` is ``true``; no checkpoint gives
     ``G(invariant)`` (or ``true``).
     """
-    chain: Formula = TRUE
+    return chain_suffixes(checkpoints, invariant)[0]
+
+
+def chain_suffixes(checkpoints: Sequence[Formula], invariant: Formula = TRUE) -> list[Formula]:
+    """Return ``chain_formula(checkpoints[i:], invariant)`` for ``i = 0 … k``, in linear time."""
+    chains: list[Formula] = [TRUE]
     for label in reversed(checkpoints):
-        if chain == TRUE:
-            chain = Eventually(label)
+        rest = chains[-1]
+        if rest == TRUE:
+            chains.append(Eventually(label))
         else:
             head = label.args if isinstance(label, And) else (label,)
-            chain = Eventually(And((*head, Next(chain))) if label != TRUE else Next(chain))
+            chains.append(Eventually(And((*head, Next(rest))) if label != TRUE else Next(rest)))
+    chains.reverse()
     if invariant == TRUE:
-        return chain
-    return Always(invariant) if chain == TRUE else And((Always(invariant), chain))
+        return chains
+    keep = Always(invariant)
+    return [keep if c == TRUE else And((keep, c)) for c in chains]
 
 
 def plan_formula(
@@ -95,7 +110,8 @@ def plan_formula(
 ) -> PlanFormula:
     """Build the plan formula of a symbolic trace ``s_0 … s_n``.
 
-    Step ``t``'s label is the conjunction of: the atoms added by the step; with ``deletes``, the
+    Step ``t``'s label is the conjunction, in this order, of: the atoms added by the step (each
+    group sorted); with ``deletes``, the
     negations of the atoms it deleted; for each numeric fluent whose value changed to ``v``
     (``numeric="bound"``) ``f >= v`` if it grew, ``f <= v`` if it shrank, ``f = v`` if it was
     unknown, or (``numeric="equal"``) ``f = v``; with ``preconditions``, the conjuncts of step
@@ -149,7 +165,8 @@ def step_label(
     if pre is not None:
         conjuncts = pre.args if isinstance(pre, And) else (pre,)
         literals += [c for c in conjuncts if evaluate_now(c, after)]
-    return conj(literals)
+    unique = tuple(dict.fromkeys(literals))
+    return unique[0] if len(unique) == 1 else (And(unique) if unique else TRUE)
 
 
 def _numeric_literals(before: State, after: State, mode: NumericMode) -> list[Formula]:

@@ -30,8 +30,9 @@ __all__ = ["PotentialShaping", "RMEdge", "RewardConfig", "RewardMachine"]
 class RewardConfig:
     """How a machine built from an automaton pays.
 
-    Let ``d(u)`` be the fewest edges from ``u`` to acceptance, ``d_0`` the initial state's. An
-    edge ``u → v`` with ``d(v) < d(u)`` reaches checkpoints ``d_0 - d(u) … d_0 - d(v) - 1``.
+    Let ``d(u)`` be the fewest edges (letters) from ``u`` to acceptance and ``d_0`` the initial
+    state's. A *progress* edge ``u → v`` has ``d(v) = d(u) - 1`` and reaches checkpoint
+    ``j = d_0 - d(u)`` (0-based; for a plan's chain machine, exactly plan checkpoint ``j + 1``).
     """
 
     checkpoint: float = 1.0
@@ -85,13 +86,19 @@ class RewardMachine:
     _columns: dict[int, tuple[np.ndarray, np.ndarray]] = field(
         init=False, repr=False, compare=False
     )
+    _dead: frozenset[int] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        self.automaton  # validates indices and guards  # noqa: B018
+        n = len(self.states)
+        if not 0 <= self.initial < n or any(not 0 <= u < n for u in self.accepting):
+            raise ValueError("initial and accepting states must be state indices")
         index = {a: i for i, a in enumerate(self.atoms)}
         out: list[list[tuple[CompiledGuard, int, float]]] = [[] for _ in self.states]
         for e in self.edges:
+            if not (0 <= e.source < n and 0 <= e.target < n):
+                raise ValueError(f"edge {e.source} -> {e.target} leaves the machine")
             out[e.source].append((compile_guard(e.guard, index), e.target, e.reward))
+        object.__setattr__(self, "_dead", _dead_states(n, self.accepting, self.edges))
         object.__setattr__(self, "labels", LabelingFunction(self.atoms))
         object.__setattr__(self, "_out", tuple(tuple(o) for o in out))
         object.__setattr__(self, "_steps", {})
@@ -161,7 +168,7 @@ class RewardMachine:
     @property
     def dead(self) -> frozenset[int]:
         """Return the states from which acceptance is unreachable."""
-        return self.automaton.dead()
+        return self._dead
 
     @property
     def terminal(self) -> frozenset[int]:
@@ -218,7 +225,8 @@ class RewardMachine:
         if len(self.atoms) <= 62:
             weights = np.left_shift(np.int64(1), np.arange(len(self.atoms), dtype=np.int64))
             return np.asarray(arr.astype(np.int64) @ weights, dtype=np.int64)
-        return np.array([sum(1 << i for i in np.flatnonzero(row)) for row in arr], dtype=object)
+        packed = np.packbits(arr.astype(bool), axis=1, bitorder="little")
+        return np.array([int.from_bytes(row.tobytes(), "little") for row in packed], dtype=object)
 
     def counterfactual(self, labels: np.ndarray | Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
         """Return the next state and reward from every machine state, for a batch of labels.
@@ -332,6 +340,19 @@ class PotentialShaping:
         return np.asarray(shaped, dtype=np.float32)
 
 
+def _dead_states(n: int, accepting: frozenset[int], edges: Sequence[RMEdge]) -> frozenset[int]:
+    into: dict[int, list[int]] = {}
+    for e in edges:
+        into.setdefault(e.target, []).append(e.source)
+    alive, stack = set(accepting), list(accepting)
+    while stack:
+        for u in into.get(stack.pop(), ()):
+            if u not in alive:
+                alive.add(u)
+                stack.append(u)
+    return frozenset(range(n)) - alive
+
+
 def _edge_reward(
     u: int,
     v: int,
@@ -345,8 +366,7 @@ def _edge_reward(
         return 0.0
     if dv is None:
         return float(config.violation)
-    if dv < du and d0 is not None:
-        first, last = d0 - du, d0 - dv
-        reward = sum(config.checkpoint * config.growth ** max(j, 0) for j in range(first, last))
+    if dv < du and d0 is not None:  # then dv == du - 1: one letter lowers d by at most one
+        reward = config.checkpoint * config.growth ** max(d0 - du, 0)
         return float(reward + (config.goal if v in accepting and u not in accepting else 0.0))
     return 0.0 if u in accepting else float(config.step)

@@ -4,13 +4,16 @@ Atomic formulas are boolean ground atoms (:class:`Prop`, e.g. ``(at can table)``
 comparisons of a ground fluent with a constant (:class:`Compare`, e.g. ``(at can drop) <= 1``).
 Connectives are ``!``, ``&``, ``|``, ``->``; temporal operators are ``X`` (strong next), ``WX``
 (weak next), ``F`` (eventually), ``G`` (always) and ``U`` (until).
+
+Inner nodes cache their hash (computed from their children's cached hashes), so using a deep
+formula as a dictionary key costs O(1) rather than a walk of the tree.
 """
 
 from __future__ import annotations
 
 import operator
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
 
 from cdi_plan.model import Atom, Number
@@ -96,6 +99,13 @@ class Not:
     """Negation ``!arg``."""
 
     arg: Formula
+    _hash: int = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_hash", hash(("Not", self.arg)))
+
+    def __hash__(self) -> int:
+        return self._hash
 
 
 @dataclass(frozen=True, slots=True)
@@ -103,10 +113,15 @@ class And:
     """Conjunction of two or more formulas, ``a & b & ...``."""
 
     args: tuple[Formula, ...]
+    _hash: int = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if len(self.args) < 2:
             raise ValueError("And needs at least two arguments: use conj() for fewer")
+        object.__setattr__(self, "_hash", hash(("And", self.args)))
+
+    def __hash__(self) -> int:
+        return self._hash
 
 
 @dataclass(frozen=True, slots=True)
@@ -114,10 +129,15 @@ class Or:
     """Disjunction of two or more formulas, ``a | b | ...``."""
 
     args: tuple[Formula, ...]
+    _hash: int = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if len(self.args) < 2:
             raise ValueError("Or needs at least two arguments: use disj() for fewer")
+        object.__setattr__(self, "_hash", hash(("Or", self.args)))
+
+    def __hash__(self) -> int:
+        return self._hash
 
 
 @dataclass(frozen=True, slots=True)
@@ -126,6 +146,13 @@ class Implies:
 
     left: Formula
     right: Formula
+    _hash: int = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_hash", hash(("Implies", self.left, self.right)))
+
+    def __hash__(self) -> int:
+        return self._hash
 
 
 @dataclass(frozen=True, slots=True)
@@ -133,6 +160,13 @@ class Next:
     """Strong next ``X arg``: there is a next position and ``arg`` holds there."""
 
     arg: Formula
+    _hash: int = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_hash", hash(("Next", self.arg)))
+
+    def __hash__(self) -> int:
+        return self._hash
 
 
 @dataclass(frozen=True, slots=True)
@@ -140,6 +174,13 @@ class WeakNext:
     """Weak next ``WX arg``: this is the last position, or ``arg`` holds at the next one."""
 
     arg: Formula
+    _hash: int = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_hash", hash(("WeakNext", self.arg)))
+
+    def __hash__(self) -> int:
+        return self._hash
 
 
 @dataclass(frozen=True, slots=True)
@@ -147,6 +188,13 @@ class Eventually:
     """Eventually ``F arg``: ``arg`` holds now or at some later position."""
 
     arg: Formula
+    _hash: int = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_hash", hash(("Eventually", self.arg)))
+
+    def __hash__(self) -> int:
+        return self._hash
 
 
 @dataclass(frozen=True, slots=True)
@@ -154,6 +202,13 @@ class Always:
     """Always ``G arg``: ``arg`` holds now and at every later position."""
 
     arg: Formula
+    _hash: int = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_hash", hash(("Always", self.arg)))
+
+    def __hash__(self) -> int:
+        return self._hash
 
 
 @dataclass(frozen=True, slots=True)
@@ -162,6 +217,13 @@ class Until:
 
     left: Formula
     right: Formula
+    _hash: int = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_hash", hash(("Until", self.left, self.right)))
+
+    def __hash__(self) -> int:
+        return self._hash
 
 
 Atomic = Prop | Compare

@@ -218,16 +218,16 @@ def test_plan_formula_of_pick_and_place():
                                      Atom("place", ("can", "drop"))])
     text = [to_str(c) for c in plan.checkpoints]
     assert text == [
-        "!(at can table) & !handempty & (holding can)",
+        "(holding can) & !(at can table) & !handempty",
         "(above drop)",
-        "!(holding can) & (at can drop) & handempty",
+        "(at can drop) & handempty & !(holding can)",
     ]
     assert to_str(plan.invariant) == "(on table floor)"
     assert plan.steps == (1, 2, 3)
     assert plan.actions[2] == Atom("place", ("can", "drop"))
     assert to_str(plan.formula) == (
-        "G (on table floor) & F(!(at can table) & !handempty & (holding can) & X F((above drop)"
-        " & X F(!(holding can) & (at can drop) & handempty)))"
+        "G (on table floor) & F((holding can) & !(at can table) & !handempty & X F((above drop)"
+        " & X F((at can drop) & handempty & !(holding can))))"
     )
     automaton = plan_automaton(plan)
     assert automaton.accepts(PICK_PLACE[1:])
@@ -249,7 +249,7 @@ def test_plan_formula_options():
     new = plan_formula([S(), S(y=Fraction(1, 2))], invariant="none")
     assert to_str(new.checkpoints[0]) == "y = 0.5"
     pre = plan_formula(trace[:2], preconditions=[parse("a & !b & x <= 1")], invariant="none")
-    assert to_str(pre.checkpoints[0]) == "a & b & x >= 3"  # !b and x <= 1 no longer hold
+    assert to_str(pre.checkpoints[0]) == "b & x >= 3 & a"  # !b and x <= 1 no longer hold
     assert to_str(plan_formula(trace[:2], invariant=[Atom("a")]).invariant) == "a"
     with pytest.raises(InputError, match="invariant atoms"):
         plan_formula(trace, invariant=[Atom("b")])
