@@ -16,10 +16,11 @@ import sys
 import tempfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, TypeVar
 
-from cdi_plan.domain import Domain
+from cdi_plan.domain import OBJECT, Domain, Signature
 from cdi_plan.exceptions import InputError
 from cdi_plan.io.pddl_check import check_domain, check_problem
 from cdi_plan.io.problem_text import problem_to_text
@@ -196,9 +197,71 @@ def parse_domain_text(text: str, path: str = "<string>") -> Domain:
     """
     from cdi_plan.io.pddl_convert import convert_domain
 
-    domain = _convert(convert_domain, _parse("domain", text, path), path)
+    aliased = _alias_object_type(text, domain=True)
+    domain = _convert(convert_domain, _parse("domain", aliased or text, path), path)
+    if aliased is not None:
+        domain = _unalias_domain(domain)
     check_domain(domain, text, path)
     return domain
+
+
+_OBJECT_ALIAS = "object--cdi"
+_OBJECT_TAG_RE = re.compile(r"(?<=\s)-(\s+)object\b", re.IGNORECASE)
+_TYPES_RE = re.compile(r"\(\s*:types\b", re.IGNORECASE)
+
+
+def _alias_object_type(text: str, domain: bool) -> str | None:
+    """Return ``text`` with ``- object`` written as a declared alias type, or ``None``.
+
+    ``?x - object`` is valid PDDL (the root type) and what :mod:`cdi_plan.pddl_build` prints,
+    but ``pddl`` 0.5 rejects it in a typed domain ("types ['object'] ... are not in available
+    types"). The alias is declared in ``:types`` and mapped back to ``object`` after parsing.
+    """
+    if not _OBJECT_TAG_RE.search(text):
+        return None
+
+    def alias(part: str) -> str:
+        return _OBJECT_TAG_RE.sub(lambda m: f"-{m.group(1)}{_OBJECT_ALIAS}", part)
+
+    if not domain:
+        return alias(text)
+    m = _TYPES_RE.search(text)
+    if m is None:
+        return None
+    end = _closing(text, m.start())  # '- object' stays as it is inside :types
+    types = text[m.start() : m.end()] + f" {_OBJECT_ALIAS}" + text[m.end() : end]
+    return alias(text[: m.start()]) + types + alias(text[end:])
+
+
+def _closing(text: str, start: int) -> int:
+    """Return the index just after the parenthesis closing the one at ``start``."""
+    depth = 0
+    for i in range(start, len(text)):
+        if text[i] == "(":
+            depth += 1
+        elif text[i] == ")":
+            depth -= 1
+            if depth == 0:
+                return i + 1
+    return len(text)
+
+
+def _root(t: str) -> str:
+    return OBJECT if t == _OBJECT_ALIAS else t
+
+
+def _unalias_domain(domain: Domain) -> Domain:
+    types = tuple((t, _root(p)) for t, p in domain.types if t != _OBJECT_ALIAS)
+    sigs = [
+        tuple(Signature(s.name, tuple(map(_root, s.types))) for s in group)
+        for group in (domain.predicates, domain.functions)
+    ]
+    ops = tuple(
+        replace(op, parameters=tuple((v, _root(t)) for v, t in op.parameters))
+        for op in domain.operators
+    )
+    constants = tuple((c, _root(t)) for c, t in domain.constants)
+    return Domain(domain.name, types, sigs[0], sigs[1], constants, ops)
 
 
 def parse_problem_text(text: str, domain: Domain | None = None, path: str = "<string>") -> Problem:
@@ -209,7 +272,13 @@ def parse_problem_text(text: str, domain: Domain | None = None, path: str = "<st
     """
     from cdi_plan.io.pddl_convert import convert_problem
 
-    problem = _convert(convert_problem, _parse("problem", text, path), path)
+    aliased = _alias_object_type(text, domain=False)
+    problem = _convert(convert_problem, _parse("problem", aliased or text, path), path)
+    if aliased is not None:
+        objects = [(o, _root(t)) for o, t in problem.objects]
+        problem = Problem.build(
+            problem.name, problem.domain_name, objects, problem.init, problem.goal, problem.metric
+        )
     if domain is not None:
         check_problem(problem, domain, text, path)
     return problem

@@ -294,3 +294,16 @@ def test_grammar_cache_is_used_and_can_be_disabled(tmp_path: Path) -> None:
     env = {**os.environ, "CDI_CACHE_DIR": ""}
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert out.returncode == 0 and out.stdout.split() == ["4", "6"]
+
+
+def test_explicit_object_type_is_read_although_pddl_rejects_it() -> None:
+    text = ROOMS.replace("(open ?d - door)", "(open ?d - door) (seen ?x - object ?r - room)")
+    text = text.replace(":parameters ()", ":parameters (?x - object)")
+    domain = parse_domain_text(text)
+    assert Signature("seen", ("object", "room")) in domain.predicates
+    assert domain.operator("wait").parameters == (("?x", "object"),)
+    assert all(t != "object--cdi" for t, _ in domain.types)
+    problem = parse_problem_text(
+        ROOMS_PROBLEM.replace("d1 - door)", "d1 - door thing - object)"), domain
+    )
+    assert ("thing", "object") in problem.objects
