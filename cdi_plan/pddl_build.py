@@ -64,6 +64,8 @@ _RESERVED = frozenset(
     }
 )
 TOTAL_COST = "total-cost"
+ROOT_TYPE = "entity"
+"""The declared root type of typed domains, parent of every other type."""
 _COMPARATORS = {
     ">=": GreaterEqualThan,
     ">": GreaterThan,
@@ -85,6 +87,10 @@ class NameMap:
     def __init__(self) -> None:
         self._maps: dict[str, dict[str, str]] = {}
         self._used: dict[str, set[str]] = {"variable": set(), "": {OBJECT}}
+        self.root: str = OBJECT
+        """The identifier of the root type: ``object``, or a declared ``entity`` in a typed
+        domain (the ``pddl`` parser rejects ``?x - object``, and an untyped variable in a typed
+        list would take the next variable's type)."""
 
     def __call__(self, kind: str, name: str) -> str:
         """Return the identifier of ``name`` in namespace ``kind``."""
@@ -92,8 +98,7 @@ class NameMap:
         if name in table:
             return table[name]
         if kind == "type" and name == OBJECT:
-            table[name] = OBJECT
-            return OBJECT
+            return self.root
         used = self._used["variable" if kind == "variable" else ""]
         base = _sanitise(name)
         if base in _RESERVED and kind != "variable":
@@ -105,6 +110,12 @@ class NameMap:
         table[name] = candidate
         used.add(candidate)
         return candidate
+
+    def declare_root(self) -> str:
+        """Make the root type a declared ``entity`` type (once) and return its identifier."""
+        if self.root == OBJECT:
+            self.root = self("type", ROOT_TYPE)
+        return self.root
 
     def renamed(self) -> dict[str, dict[str, str]]:
         """Return, per namespace, the names that had to change."""
@@ -147,6 +158,8 @@ class _Builder:
         self.names = names
         self.constant_types = dict(domain.constants)
         self.typed = bool(_used_types(domain))
+        if self.typed:
+            names.declare_root()
 
     def type_name(self, t: str) -> str:
         return self.names("type", t)
@@ -162,11 +175,11 @@ class _Builder:
     def _tags(self, t: str) -> list[str]:
         """Return the type tags of type ``t``.
 
-        The root type is written ``- object`` in a typed domain (in a PDDL typed list an untyped
-        variable would take the type of the next typed one) and left out in an untyped one.
+        The root type is the declared ``entity`` in a typed domain (see :attr:`NameMap.root`) and
+        left out in an untyped one.
         """
         if t == OBJECT:
-            return [OBJECT] if self.typed else []
+            return [self.names.root] if self.typed else []
         return [self.type_name(t)]
 
     def atom(self, atom: Atom, var_types: dict[str, str]) -> Predicate:
@@ -262,12 +275,12 @@ def domain_to_pddl(domain: Domain, names: NameMap | None = None) -> PddlDomain:
     used_types = _used_types(domain)
     parents = dict(domain.types)
     types: dict[str, str | None] = {
-        b.type_name(t): (b.type_name(parents[t]) if parents.get(t, OBJECT) != OBJECT else None)
+        b.type_name(t): b.type_name(parents.get(t, OBJECT))
         for t in sorted(used_types | set(parents))
         if t != OBJECT
     }
     if types:
-        types[OBJECT] = None
+        types[names.root] = None
     functions: dict[NumericFunction, None] = {
         b.signature(f, "function"): None for f in domain.functions if f.name != TOTAL_COST
     }

@@ -37,6 +37,21 @@ _PROGRESS_MIN_BYTES = 1 << 20
 @click.option(
     "--negative-preconditions", is_flag=True, help="Also learn atoms false in every pre-state."
 )
+@click.option(
+    "--numeric-preconditions",
+    type=click.Choice(["general", "safe"]),
+    default="general",
+    show_default=True,
+    help="general: numeric bounds the data shows matter (relational where they fit); safe: "
+    "every box and pairwise bound of the observed pre-states.",
+)
+@click.option(
+    "--min-evidence",
+    type=click.FloatRange(min=0),
+    default=3.0,
+    show_default=True,
+    help="Evidence needed to keep a numeric bound in general mode (see docs/learning.md).",
+)
 @click.option("--domain-name", default="learned", show_default=True, help="The domain's name.")
 def main(
     transitions: str,
@@ -44,10 +59,18 @@ def main(
     mode: str,
     report: str | None,
     negative_preconditions: bool,
+    numeric_preconditions: str,
+    min_evidence: float,
     domain_name: str,
 ) -> None:
     """Learn a lifted PDDL domain from TRANSITIONS.jsonl ('-' reads standard input)."""
-    config = LearnerConfig(mode, negative_preconditions, domain_name)  # type: ignore[arg-type]
+    config = LearnerConfig(
+        mode,  # type: ignore[arg-type]
+        negative_preconditions,
+        domain_name,
+        numeric_preconditions,  # type: ignore[arg-type]
+        min_evidence,
+    )
     with reporting_errors():
         learner = OperatorLearner(config)
         path = "<stdin>" if transitions == "-" else transitions

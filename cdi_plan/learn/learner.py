@@ -51,7 +51,7 @@ class LearnerConfig:
     numeric_preconditions: Literal["general", "safe"] = "general"
     """``general``: bounds the data shows matter, relational where tight; ``safe``: every box
     and pairwise bound of the observed pre-states (see :mod:`cdi_plan.learn.numeric`)."""
-    min_evidence: int = 3
+    min_evidence: float = 3.0
     """Observed states violating a numeric bound (with the boolean preconditions holding) needed
     to keep it in ``general`` mode; one failed execution suffices."""
 

@@ -200,7 +200,7 @@ def numeric_model(
     action: str | None,
     *,
     safe: bool = False,
-    min_evidence: int = 3,
+    min_evidence: float = 3.0,
 ) -> NumericModel:
     """Fit the numeric effects and choose the numeric preconditions of one operator."""
     rows = acc.numeric.lifted(frozenset(acc.constants))
