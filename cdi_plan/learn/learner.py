@@ -15,7 +15,7 @@ success of that grounding adds a grounded operator with the preconditions experi
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from fractions import Fraction
 from typing import Literal
 
@@ -224,7 +224,29 @@ class OperatorLearner:
         effects = sorted(self._effects.items(), key=lambda kv: _effect_sort_key(kv[0]))
         for name, (_, acc) in zip(effect_names([e for e, _ in effects]), effects, strict=True):
             named.append((name, acc))
-        return [(self._operator(name, acc), acc) for name, acc in named]
+        ops = [(self._operator(name, acc), acc) for name, acc in named]
+        grounded = {id(acc): action for action, acc in self._grounded.items()}
+        return [
+            (self._with_failure_negatives(op, grounded[id(acc)], acc), acc)
+            if id(acc) in grounded
+            else (op, acc)
+            for op, acc in ops
+        ]
+
+    def _with_failure_negatives(self, op: Operator, action: Atom, acc: Accumulator) -> Operator:
+        """Add the atoms that held where ``action`` failed, never where it succeeded.
+
+        They become negative preconditions of its grounded operator (``(not (locked door))``).
+        """
+        failed: set[Atom] = set()
+        for args, state in self._evidence.failures.get(action.name, []):
+            if args == action.args:
+                failed |= state.facts
+        succeeded: set[Atom] = set()
+        for _, pre, _ in acc.observations:
+            succeeded |= self._index.decode(pre)
+        negatives = frozenset(failed - succeeded)
+        return replace(op, negative_precondition=op.negative_precondition | negatives)
 
     def _operator(self, name: str, acc: Accumulator) -> Operator:
         types = [self.vocabulary.join(objs) for objs in acc.param_objects]

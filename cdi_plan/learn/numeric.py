@@ -276,8 +276,11 @@ def _best(
         inside = np.where(lower, values >= bounds - slack, values <= bounds + slack)
         n_in = inside.sum(axis=0)
         executed = (inside & grounded.executed[mask][:, None]).sum(axis=0)
+        # the rate of execution inside, estimated low ((e - 1) / n_in): one execution is no rate
         with np.errstate(divide="ignore", invalid="ignore"):
-            scores = np.where(n_in > 0, (len(rows) - n_in) * executed / n_in, 0.0)
+            scores = np.where(
+                n_in > 0, (len(rows) - n_in) * np.maximum(executed - 1, 0) / n_in, 0.0
+            )
     failed = grounded.failed[fmask] if len(grounded.failed) else grounded.failed
     if len(failed):
         fv = failed @ vectors
