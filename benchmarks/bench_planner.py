@@ -94,9 +94,10 @@ def overhead_table(repeat: int) -> None:
     print("  overhead: paired median of (run / raw-jar run next to it) - 1;")
     print("  own: wall-clock time outside the engine process (printing, files, checks, states)")
     print("  lib (C1): the library call with jvm_options=('-XX:TieredStopAtLevel=1',)")
+    print("  min: the fastest of the runs (least disturbed by other load on the machine)")
     header = (
         "problem            raw jar   library  overhead   own ms   cdi-plan  overhead"
-        "   own ms     cached   lib (C1)"
+        "   own ms     cached   lib (C1)   raw min   lib min   cli min"
     )
     print(header)
     print("-" * len(header))
@@ -127,6 +128,7 @@ def overhead_table(repeat: int) -> None:
         print(
             f"{name:16s} {ms(r)} {ms(lb)} {100 * lib_o:+8.1f}% {ms(lib_own[-1])} {ms(c)}"
             f" {100 * cli_o:+8.1f}% {ms(cli_own[-1])} {ms(h)} {ms(fast)}"
+            f" {ms(min(raw))} {ms(min(lib))} {ms(min(proc))}"
         )
     print(
         f"median overhead: library {100 * statistics.median(lib_ratios):+.1f}% "
@@ -177,7 +179,7 @@ def growth_table(sizes: list[int], repeat: int) -> None:
     )
     header = (
         "   N  operators  prune ms  print ms  plan ms (no pruning)  "
-        "kept  plan ms (pruned)  cached ms"
+        "kept  plan ms (pruned)  cached ms  cached (equal) ms"
     )
     print(header)
     print("-" * len(header))
@@ -194,12 +196,15 @@ def growth_table(sizes: list[int], repeat: int) -> None:
         planner = Planner(PlannerConfig("enhsp-opt", 300), cache)
         first = planner.plan(domain, problem)
         rebuilt = grown_domain(base, n)  # equal, not identical: the key is compared in full
+        same = statistics.median(
+            timed(partial(planner.plan, domain, problem)) for _ in range(20)
+        )  # the same object again: what the RL loop does between changes
         hit = timed(partial(planner.plan, rebuilt, problem))
         assert first.found and planner.plan(rebuilt, problem).cached
         print(
             f"{n:4d} {len(domain.operators):10d} {ms(prune_s)} {ms(print_s)} "
             f"{ms(statistics.median(full)):>21s} {len(pruned.operators):5d} "
-            f"{ms(statistics.median(small)):>17s} {ms(hit)}"
+            f"{ms(statistics.median(small)):>17s} {ms(same)} {ms(hit):>17s}"
         )
 
 
