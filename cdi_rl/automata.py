@@ -34,13 +34,13 @@ from cdi_rl.ltl import (
     Formula,
     Letter,
     Not,
+    Or,
     Prop,
     atomics,
     conj,
     disj,
     evaluate_now,
     holds_empty,
-    neg,
     normal_form,
     progress,
     simplify,
@@ -167,27 +167,46 @@ def chain_automaton(checkpoints: Sequence[Formula], invariant: Formula = TRUE) -
     :raises InputError: a checkpoint or the invariant is not a conjunction of literals, or a
         checkpoint cannot hold together with the invariant.
     """
-    inv_literals = _literals(invariant, "the invariant")
-    for i, label in enumerate(checkpoints, 1):
-        if not satisfiable_literals(inv_literals + _literals(label, f"checkpoint {i}")):
-            raise InputError(f"checkpoint {i} ({to_str(label)}) can never hold with the invariant")
+    inv = _literals(invariant, "the invariant")
+    labels = [_literals(label, f"checkpoint {i}") for i, label in enumerate(checkpoints, 1)]
+    for i, lits in enumerate(labels, 1):
+        if not satisfiable_literals(inv + lits):
+            label = to_str(checkpoints[i - 1])
+            raise InputError(f"checkpoint {i} ({label}) can never hold with the invariant")
     k = len(checkpoints)
-    order: dict[Atomic, None] = {}
-    for f in (invariant, *checkpoints):
-        order.update(dict.fromkeys(atomics(f)))
+    order: dict[Atomic, None] = dict.fromkeys(a for a, _ in inv)
+    for lits in labels:
+        order.update(dict.fromkeys(a for a, _ in lits))
     states = chain_suffixes(checkpoints, invariant)
+    keep = [_formula(lit) for lit in inv]
+    broken = _disjunction([_formula((a, not pos)) for a, pos in inv])
+    sink = k + 1 if inv else None
     edges: list[Edge] = []
-    keep, sink = (TRUE, None) if invariant == TRUE else (invariant, k + 1)
-    for i, label in enumerate(checkpoints):
-        edges.append(Edge(i, i, conj((keep, neg(label)))))
-        edges.append(Edge(i, i + 1, conj((keep, label))))
-    edges.append(Edge(k, k, keep))
+    for i, lits in enumerate(labels):
+        missed = _disjunction([_formula((a, not pos)) for a, pos in lits])
+        edges.append(Edge(i, i, _conjunction([*keep, missed])))
+        edges.append(Edge(i, i + 1, _conjunction([*keep, *map(_formula, lits)])))
+        if sink is not None:
+            edges.append(Edge(i, sink, broken))
+    edges.append(Edge(k, k, _conjunction(keep)))
     if sink is not None:
         states.append(FALSE)
-        edges += [Edge(u, sink, neg(invariant)) for u in range(k + 1)]
-        edges.append(Edge(sink, sink, TRUE))
-    edges.sort(key=lambda e: e.source)
+        edges += [Edge(k, sink, broken), Edge(sink, sink, TRUE)]
     return Automaton(tuple(order), tuple(states), 0, frozenset({k}), tuple(edges))
+
+
+def _formula(literal: tuple[Atomic, bool]) -> Formula:
+    return literal[0] if literal[1] else Not(literal[0])
+
+
+def _conjunction(items: list[Formula]) -> Formula:
+    unique = tuple(dict.fromkeys(items))
+    return TRUE if not unique else unique[0] if len(unique) == 1 else And(unique)
+
+
+def _disjunction(items: list[Formula]) -> Formula:
+    unique = tuple(dict.fromkeys(items))
+    return FALSE if not unique else unique[0] if len(unique) == 1 else Or(unique)
 
 
 _Literal = tuple[Atomic, bool]

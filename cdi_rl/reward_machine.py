@@ -21,7 +21,7 @@ from cdi_rl.automata import Automaton, plan_automaton, progression_automaton
 from cdi_rl.labeling import LabelingFunction
 from cdi_rl.ltl import Atomic, Formula, parse
 from cdi_rl.plan_ltl import plan_formula
-from cdi_rl.rm_compile import CompiledGuard, compile_guard
+from cdi_rl.rm_compile import CompiledGuard, Cubes, compile_cubes, guard_cubes
 
 __all__ = ["PotentialShaping", "RMEdge", "RewardConfig", "RewardMachine"]
 
@@ -82,11 +82,15 @@ class RewardMachine:
     _out: tuple[tuple[tuple[CompiledGuard, int, float], ...], ...] = field(
         init=False, repr=False, compare=False
     )
+    _cubes: tuple[tuple[tuple[Cubes, int, float], ...], ...] = field(
+        init=False, repr=False, compare=False
+    )
     _steps: dict[tuple[int, int], tuple[int, float]] = field(init=False, repr=False, compare=False)
     _columns: dict[int, tuple[np.ndarray, np.ndarray]] = field(
         init=False, repr=False, compare=False
     )
     _dead: frozenset[int] = field(init=False, repr=False, compare=False)
+    _table: list[Any] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         n = len(self.states)
@@ -94,15 +98,20 @@ class RewardMachine:
             raise ValueError("initial and accepting states must be state indices")
         index = {a: i for i, a in enumerate(self.atoms)}
         out: list[list[tuple[CompiledGuard, int, float]]] = [[] for _ in self.states]
+        cubes: list[list[tuple[Cubes, int, float]]] = [[] for _ in self.states]
         for e in self.edges:
             if not (0 <= e.source < n and 0 <= e.target < n):
                 raise ValueError(f"edge {e.source} -> {e.target} leaves the machine")
-            out[e.source].append((compile_guard(e.guard, index), e.target, e.reward))
+            dnf = guard_cubes(e.guard, index)
+            out[e.source].append((compile_cubes(dnf), e.target, e.reward))
+            cubes[e.source].append((dnf, e.target, e.reward))
+        object.__setattr__(self, "_cubes", tuple(tuple(c) for c in cubes))
         object.__setattr__(self, "_dead", _dead_states(n, self.accepting, self.edges))
         object.__setattr__(self, "labels", LabelingFunction(self.atoms))
         object.__setattr__(self, "_out", tuple(tuple(o) for o in out))
         object.__setattr__(self, "_steps", {})
         object.__setattr__(self, "_columns", {})
+        object.__setattr__(self, "_table", [])
 
     # -- construction ---------------------------------------------------------------------
 
@@ -238,17 +247,76 @@ class RewardMachine:
         """
         masks = self.masks(labels)
         unique, inverse = np.unique(masks, return_inverse=True)
+        fresh = [i for i, m in enumerate(unique) if int(m) not in self._columns]
+        if len(fresh) > _VECTORISE_AFTER and masks.dtype == np.int64:
+            self._fill_columns(unique[fresh])
         cols = [self._column(int(m)) for m in unique]
-        nxt = np.stack([c[0] for c in cols], axis=1) if cols else np.zeros((self.n_states, 0))
-        rew = np.stack([c[1] for c in cols], axis=1) if cols else np.zeros((self.n_states, 0))
+        if not cols:
+            empty = (self.n_states, 0)
+            return np.zeros(empty, dtype=np.int64), np.zeros(empty, dtype=np.float32)
+        nxt = np.stack([c[0] for c in cols], axis=1)
+        rew = np.stack([c[1] for c in cols], axis=1)
         inverse = inverse.reshape(-1)
-        return nxt[:, inverse].astype(np.int64), rew[:, inverse].astype(np.float32)
+        return nxt[:, inverse], rew[:, inverse]
+
+    def _fill_columns(self, masks: np.ndarray) -> None:
+        """Cache the steps from every state for many new labels at once, with numpy."""
+        if len(self._columns) + len(masks) > 1 << 16:
+            self._columns.clear()
+        nxt, rew = self._vectorised(masks)
+        for j, mask in enumerate(masks):
+            self._columns[int(mask)] = (nxt[:, j], rew[:, j])
+
+    def _vectorised(self, masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Evaluate every cube of every guard on a batch of masks at once, with numpy."""
+        must, must_not, starts, spans = self._cube_table()
+        m = masks.astype(np.int64)[None, :]
+        hits = ((m & must[:, None]) == must[:, None]) & ((m & must_not[:, None]) == 0)
+        edge_hits = np.logical_or.reduceat(hits, starts, axis=0)
+        nxt = np.empty((self.n_states, len(masks)), dtype=np.int64)
+        rew = np.empty((self.n_states, len(masks)), dtype=np.float32)
+        for u, (lo, hi) in enumerate(spans):
+            rows = edge_hits[lo:hi]
+            if not rows.any(axis=0).all():
+                raise ValueError(f"no edge out of machine state {u} accepts some label")
+            first = rows.argmax(axis=0)  # the first edge that holds, as in step
+            edges = self._cubes[u]
+            nxt[u] = np.array([t for _, t, _ in edges], dtype=np.int64)[first]
+            rew[u] = np.array([r for _, _, r in edges], dtype=np.float32)[first]
+        return nxt, rew
+
+    def _cube_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[tuple[int, int]]]:
+        """Return all cubes as arrays, each edge's first cube row, and each state's edge rows."""
+        if self._table:
+            return self._table[0]
+        must: list[int] = []
+        must_not: list[int] = []
+        starts: list[int] = []
+        spans: list[tuple[int, int]] = []
+        for edges in self._cubes:
+            spans.append((len(starts), len(starts) + len(edges)))
+            for cubes, _, _ in edges:
+                starts.append(len(must))
+                for p, n in cubes or ((1, 1),):  # (1, 1) never holds: a false guard
+                    must.append(p)
+                    must_not.append(n)
+        table = (
+            np.array(must, dtype=np.int64),
+            np.array(must_not, dtype=np.int64),
+            np.array(starts, dtype=np.intp),
+            spans,
+        )
+        self._table.append(table)
+        return table
 
     def _column(self, mask: int) -> tuple[np.ndarray, np.ndarray]:
         hit = self._columns.get(mask)
         if hit is None:
             steps = [self.step_mask(u, mask) for u in range(self.n_states)]
-            hit = (np.array([s[0] for s in steps]), np.array([s[1] for s in steps]))
+            hit = (
+                np.array([s[0] for s in steps], dtype=np.int64),
+                np.array([s[1] for s in steps], dtype=np.float32),
+            )
             if len(self._columns) >= 1 << 16:
                 self._columns.clear()
             self._columns[mask] = hit
@@ -338,6 +406,10 @@ class PotentialShaping:
         """Return the shaping term elementwise for arrays of machine states (``float32``)."""
         shaped = self.gamma * self._phi[next_states] - self._phi[states]
         return np.asarray(shaped, dtype=np.float32)
+
+
+_VECTORISE_AFTER = 16
+"""Labels not seen before above which counterfactual steps are computed with numpy."""
 
 
 def _dead_states(n: int, accepting: frozenset[int], edges: Sequence[RMEdge]) -> frozenset[int]:

@@ -11,7 +11,14 @@ from collections.abc import Callable, Mapping
 
 from cdi_rl.ltl import And, Atomic, Compare, Const, Formula, Implies, Not, Or, Prop, neg, to_str
 
-__all__ = ["CompiledGuard", "compile_guard", "dnf_masks"]
+__all__ = [
+    "CompiledGuard",
+    "Cubes",
+    "compile_cubes",
+    "compile_guard",
+    "dnf_masks",
+    "guard_cubes",
+]
 
 CompiledGuard = Callable[[int], bool]
 """A guard as a test on a label bit mask."""
@@ -49,12 +56,53 @@ def dnf_masks(guard: Formula, index: Mapping[Atomic, int]) -> list[tuple[int, in
     raise ValueError(f"{type(guard).__name__} is temporal: a guard must be propositional")
 
 
-def compile_guard(guard: Formula, index: Mapping[Atomic, int]) -> CompiledGuard:
-    """Return a test on label masks equivalent to ``guard``."""
-    cubes = tuple(dnf_masks(guard, index))
+Cubes = tuple[tuple[int, int], ...]
+"""A guard in disjunctive normal form: ``(must, must_not)`` mask pairs."""
+
+
+def guard_cubes(guard: Formula, index: Mapping[Atomic, int]) -> Cubes:
+    """Return the cubes of ``guard`` (literal-only guards take a fast path)."""
+    return tuple(_literal_cubes(guard, index) or dnf_masks(guard, index))
+
+
+def compile_cubes(cubes: Cubes) -> CompiledGuard:
+    """Return a test on label masks that holds when some cube does."""
     if cubes == ((0, 0),):
         return lambda mask: True
     if len(cubes) == 1:
         must, must_not = cubes[0]
         return lambda mask: mask & must == must and not mask & must_not
     return lambda mask: any(mask & p == p and not mask & n for p, n in cubes)
+
+
+def compile_guard(guard: Formula, index: Mapping[Atomic, int]) -> CompiledGuard:
+    """Return a test on label masks equivalent to ``guard``."""
+    return compile_cubes(guard_cubes(guard, index))
+
+
+def _literal_cubes(guard: Formula, index: Mapping[Atomic, int]) -> list[tuple[int, int]] | None:
+    """Return the cubes of a conjunction or disjunction of literals directly, else ``None``."""
+    items = guard.args if isinstance(guard, And | Or) else (guard,)
+    if isinstance(guard, And) and isinstance(items[-1], Or):  # a chain's "stay" guard
+        head = _literal_cubes(And(items[:-1]) if len(items) > 2 else items[0], index)
+        tail = _literal_cubes(items[-1], index)
+        if head is None or tail is None or len(head) != 1:
+            return None
+        p, n = head[0]
+        return [(p | p2, n | n2) for p2, n2 in tail if not (p | p2) & (n | n2)]
+    must = must_not = 0
+    cubes: list[tuple[int, int]] = []
+    for item in items:
+        positive = not isinstance(item, Not)
+        atomic = item if positive else item.arg  # type: ignore[union-attr]
+        bit = index.get(atomic) if isinstance(atomic, Prop | Compare) else None
+        if bit is None:
+            return None
+        if positive:
+            must |= 1 << bit
+        else:
+            must_not |= 1 << bit
+        cubes.append((1 << bit, 0) if positive else (0, 1 << bit))
+    if isinstance(guard, Or):
+        return cubes
+    return [] if must & must_not else [(must, must_not)]

@@ -5,7 +5,7 @@ comparisons of a ground fluent with a constant (:class:`Compare`, e.g. ``(at can
 Connectives are ``!``, ``&``, ``|``, ``->``; temporal operators are ``X`` (strong next), ``WX``
 (weak next), ``F`` (eventually), ``G`` (always) and ``U`` (until).
 
-Inner nodes cache their hash (computed from their children's cached hashes), so using a deep
+Nodes cache their hash (computed from their children's cached hashes), so using a deep
 formula as a dictionary key costs O(1) rather than a walk of the tree.
 """
 
@@ -70,6 +70,13 @@ class Prop:
     """A boolean ground atom: true in a state that contains it."""
 
     atom: Atom
+    _hash: int = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_hash", hash(("Prop", self.atom)))
+
+    def __hash__(self) -> int:
+        return self._hash
 
 
 @dataclass(frozen=True, slots=True)
@@ -84,6 +91,7 @@ class Compare:
     fluent: Atom
     op: str
     value: Number
+    _hash: int = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.op not in COMPARISONS:
@@ -92,6 +100,10 @@ class Compare:
             raise TypeError(f"comparison constant must be int or Fraction, not {self.value!r}")
         if isinstance(self.value, Fraction) and self.value.denominator == 1:
             object.__setattr__(self, "value", int(self.value))
+        object.__setattr__(self, "_hash", hash(("Compare", self.fluent, self.op, self.value)))
+
+    def __hash__(self) -> int:
+        return self._hash
 
 
 @dataclass(frozen=True, slots=True)

@@ -34,8 +34,10 @@ def literal_sets(atoms):
 def equivalent(x: Automaton, y: Automaton) -> bool:
     """Product search: do two complete DFAs accept the same letters-sequences?"""
     atoms = sorted(set(x.atoms) | set(y.atoms), key=to_str)
-    letters = [frozenset(a for a, on in zip(atoms, bits, strict=True) if on)
-               for bits in product((False, True), repeat=len(atoms))]
+    letters = [
+        frozenset(a for a, on in zip(atoms, bits, strict=True) if on)
+        for bits in product((False, True), repeat=len(atoms))
+    ]
     seen, stack = set(), [(x.initial, y.initial)]
     while stack:
         pair = stack.pop()
@@ -53,10 +55,12 @@ def minimal(automaton: Automaton) -> bool:
     n = len(automaton.states)
     for u in range(n):
         for v in range(u + 1, n):
-            a = Automaton(automaton.atoms, automaton.states, u, automaton.accepting,
-                          automaton.edges)
-            b = Automaton(automaton.atoms, automaton.states, v, automaton.accepting,
-                          automaton.edges)
+            a = Automaton(
+                automaton.atoms, automaton.states, u, automaton.accepting, automaton.edges
+            )
+            b = Automaton(
+                automaton.atoms, automaton.states, v, automaton.accepting, automaton.edges
+            )
             if equivalent(a, b):
                 return False
     return True
@@ -98,8 +102,9 @@ def test_chain_automaton_is_exact_and_minimal(checkpoints, invariant):
     try:
         chain = chain_automaton(checkpoints, invariant)
     except InputError:  # a checkpoint contradicts the invariant (e.g. !s under G s)
-        assert any(Not(a) in getattr(c, "args", (c,)) for c in checkpoints
-                   for a in atomics(invariant))
+        assert any(
+            Not(a) in getattr(c, "args", (c,)) for c in checkpoints for a in atomics(invariant)
+        )
         return
     formula = chain_formula(checkpoints, invariant)
     check_deterministic(chain)
@@ -152,10 +157,17 @@ def test_unsatisfiable_checkpoints_and_non_literals_are_rejected():
 
 @pytest.mark.parametrize(
     ("text", "sat"),
-    [("x <= 1 & x >= 1", True), ("x < 1 & x >= 1", False), ("x = 1 & x != 1", False),
-     ("x >= 1 & x <= 1 & x != 1", False), ("x >= 1 & x <= 2 & x != 1", True),
-     ("!(x <= 1) & !(x >= 1)", True),  # x unknown satisfies both negations
-     ("x = 0 & !(x <= 1)", False), ("x = 3/2 & !(x <= 1)", True), ("p & !p", False)],
+    [
+        ("x <= 1 & x >= 1", True),
+        ("x < 1 & x >= 1", False),
+        ("x = 1 & x != 1", False),
+        ("x >= 1 & x <= 1 & x != 1", False),
+        ("x >= 1 & x <= 2 & x != 1", True),
+        ("!(x <= 1) & !(x >= 1)", True),  # x unknown satisfies both negations
+        ("x = 0 & !(x <= 1)", False),
+        ("x = 3/2 & !(x <= 1)", True),
+        ("p & !p", False),
+    ],
 )
 def test_satisfiable_literals(text, sat):
     f = parse(text)
@@ -195,6 +207,7 @@ def test_user_specification_with_comparisons():
 
 # -- plan formulas from symbolic traces ------------------------------------------------------
 
+
 def _atom(text):
     name, *args = text.split()
     return Atom(name, tuple(args))
@@ -214,8 +227,10 @@ PICK_PLACE = [
 
 
 def test_plan_formula_of_pick_and_place():
-    plan = plan_formula(PICK_PLACE, [Atom("pick", ("can",)), Atom("move", ("drop",)),
-                                     Atom("place", ("can", "drop"))])
+    plan = plan_formula(
+        PICK_PLACE,
+        [Atom("pick", ("can",)), Atom("move", ("drop",)), Atom("place", ("can", "drop"))],
+    )
     text = [to_str(c) for c in plan.checkpoints]
     assert text == [
         "(holding can) & !(at can table) & !handempty",

@@ -62,8 +62,17 @@ def test_examples(text, trace, expected):
 
 @pytest.mark.parametrize(
     ("text", "expected"),
-    [("a", False), ("!a", True), ("X a", False), ("WX a", True), ("F true", False),
-     ("G false", True), ("a U b", False), ("true", True), ("!(a U b)", True)],
+    [
+        ("a", False),
+        ("!a", True),
+        ("X a", False),
+        ("WX a", True),
+        ("F true", False),
+        ("G false", True),
+        ("a U b", False),
+        ("true", True),
+        ("!(a U b)", True),
+    ],
 )
 def test_empty_trace_is_the_end_of_a_trace(text, expected):
     assert holds(parse(text), []) is expected

@@ -56,9 +56,17 @@ a, b, c = (Prop(Atom(n)) for n in "abc")
         ("(at can drop) <= 1", Compare(Atom("at", ("can", "drop")), "<=", 1)),
         ("x > -2.5", Compare(Atom("x"), ">", Fraction(-5, 2))),
         ("(lvl t) != 1/3", Compare(Atom("lvl", ("t",)), "!=", Fraction(1, 3))),
-        ("F((at can table) & X F (holding can))",
-         Eventually(And((Prop(Atom("at", ("can", "table"))),
-                         Next(Eventually(Prop(Atom("holding", ("can",))))))))),
+        (
+            "F((at can table) & X F (holding can))",
+            Eventually(
+                And(
+                    (
+                        Prop(Atom("at", ("can", "table"))),
+                        Next(Eventually(Prop(Atom("holding", ("can",))))),
+                    )
+                )
+            ),
+        ),
     ],
 )
 def test_parse_examples(text, expected):

@@ -1,4 +1,5 @@
 import json
+from itertools import pairwise
 import shutil
 import warnings
 from fractions import Fraction
@@ -41,10 +42,18 @@ def rewards_by_edge(machine):
 def test_rewards_follow_the_config(rm):
     assert rm.n_states == 5 and rm.accepting == frozenset({3}) and rm.dead == frozenset({4})
     assert rewards_by_edge(rm) == {
-        (0, 0): -0.1, (0, 1): 1.0, (0, 4): -5.0,
-        (1, 1): -0.1, (1, 2): 2.0, (1, 4): -5.0,
-        (2, 2): -0.1, (2, 3): 4.0 + 10.0, (2, 4): -5.0,
-        (3, 3): 0.0, (3, 4): -5.0, (4, 4): 0.0,
+        (0, 0): -0.1,
+        (0, 1): 1.0,
+        (0, 4): -5.0,
+        (1, 1): -0.1,
+        (1, 2): 2.0,
+        (1, 4): -5.0,
+        (2, 2): -0.1,
+        (2, 3): 4.0 + 10.0,
+        (2, 4): -5.0,
+        (3, 3): 0.0,
+        (3, 4): -5.0,
+        (4, 4): 0.0,
     }
 
 
@@ -86,6 +95,10 @@ def test_counterfactual_matches_step_for_every_state(rm):
             assert (nxt[u, b], rew[u, b]) == (target, np.float32(reward))
     again = rm.counterfactual(masks)
     assert np.array_equal(again[0], nxt) and np.array_equal(again[1], rew)
+    few = labels[rng.integers(0, 5, size=300)]  # few distinct labels: the cached path
+    few_next, few_rew = rm.counterfactual(few)
+    pick = [int(np.flatnonzero((labels[:5] == row).all(axis=1))[0]) for row in few]
+    assert np.array_equal(few_next, nxt[:, pick]) and np.array_equal(few_rew, rew[:, pick])
     with pytest.raises(ValueError, match="shape"):
         rm.counterfactual(np.zeros((4, len(rm.atoms) + 1), dtype=bool))
 
@@ -134,19 +147,17 @@ def test_shaping_sign_and_discount_algebra(rm):
 
 
 def test_shaping_telescopes_over_an_episode(rm):
-    """Σ γ^t F_t = γ^T Φ(u_T) − Φ(u_0): the shaped optimum is the unshaped one."""
+    """sum_t gamma^t F_t = gamma^T Phi(u_T) - Phi(u_0): the shaped optimum is the unshaped one."""
     gamma = 0.9
     shaping = rm.shaping(gamma=gamma, sign=-1, gamma_vi=0.5, scale=3.0)
     visited, _ = rm.run([S("k"), S("k", "a"), S("k"), S("k", "b"), S("k", "c")])
-    total = sum(gamma**t * shaping.reward(u, v) for t, (u, v) in
-                enumerate(zip(visited, visited[1:], strict=False)))
+    total = sum(gamma**t * shaping.reward(u, v) for t, (u, v) in enumerate(pairwise(visited)))
     T = len(visited) - 1
     expected = gamma**T * shaping.potential[visited[-1]] - shaping.potential[visited[0]]
     assert total == pytest.approx(expected)
     vec = shaping.rewards(np.array(visited[:-1]), np.array(visited[1:]))
     assert vec.dtype == np.float32
-    assert vec == pytest.approx([shaping.reward(u, v) for u, v in
-                                 zip(visited, visited[1:], strict=False)])
+    assert vec == pytest.approx([shaping.reward(u, v) for u, v in pairwise(visited)])
     assert isinstance(shaping, PotentialShaping)
 
 
@@ -162,6 +173,7 @@ def test_one_hot(rm):
 
 
 # -- labelling ------------------------------------------------------------------------------
+
 
 def test_vocabulary_warnings_once_by_name():
     labels = LabelingFunction([parse("(at can table)"), parse("(lit)"), parse("(lvl) <= 1")])
@@ -196,6 +208,7 @@ def test_masks_are_cached_and_consistent():
 
 
 # -- export -----------------------------------------------------------------------------------
+
 
 def test_json_round_trip(rm, tmp_path):
     assert from_dict(json.loads(json.dumps(to_dict(rm)))) == rm
@@ -232,7 +245,7 @@ def test_dot_output(rm):
     assert dot.startswith('digraph "reward_machine" {')
     assert "3 [shape=doublecircle" in dot and 'fillcolor="#dddddd"' in dot
     assert '0 -> 1 [label="!a & !b & a & k / 1"]' not in dot
-    assert '0 -> 1 [label="a & k / 1"]' in dot
+    assert '0 -> 1 [label="k & a / 1"]' in dot
     assert "start -> 0;" in dot
 
 

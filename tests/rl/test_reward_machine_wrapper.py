@@ -1,4 +1,5 @@
 from fractions import Fraction
+from typing import ClassVar
 
 import numpy as np
 import pytest
@@ -16,7 +17,7 @@ from cdi_rl.wrappers import RewardMachineWrapper  # noqa: E402
 class Corridor(gym.Env):
     """A point on [0, 10]; zones a = [2, 4), b = [5, 7), c = [8, 10]; 'floor' while x >= 0.5."""
 
-    metadata = {"render_modes": []}
+    metadata: ClassVar[dict] = {"render_modes": []}
 
     def __init__(self, dict_obs: bool = False):
         self.dict_obs = dict_obs
@@ -40,14 +41,21 @@ class Corridor(gym.Env):
 
 
 class ZoneDetector:
-    vocabulary = (Atom("in", ("a",)), Atom("in", ("b",)), Atom("in", ("c",)), Atom("floor"),
-                  Atom("pos"))
+    vocabulary = (
+        Atom("in", ("a",)),
+        Atom("in", ("b",)),
+        Atom("in", ("c",)),
+        Atom("floor"),
+        Atom("pos"),
+    )
 
     def __call__(self, observation, info):
-        x = float(np.asarray(observation["x"] if isinstance(observation, dict)
-                             else observation)[0])
-        facts = {Atom("in", (z,)) for z, lo, hi in (("a", 2, 4), ("b", 5, 7), ("c", 8, 11))
-                 if lo <= x < hi}
+        x = float(np.asarray(observation["x"] if isinstance(observation, dict) else observation)[0])
+        facts = {
+            Atom("in", (z,))
+            for z, lo, hi in (("a", 2, 4), ("b", 5, 7), ("c", 8, 11))
+            if lo <= x < hi
+        }
         if x >= 0.5:
             facts.add(Atom("floor"))
         return State(frozenset(facts), FluentMap({Atom("pos"): Fraction(round(x))}))
@@ -84,7 +92,7 @@ def test_episode_along_the_plan():
     assert info["rm_state"] == rm.initial
     rewards, ends = [], []
     for action in (2.0, 3.0, 3.0):  # x = 3 (a), 6 (b), 9 (c)
-        obs, reward, terminated, truncated, info = env.step(np.array([action], np.float32))
+        obs, reward, terminated, _, info = env.step(np.array([action], np.float32))
         rewards.append(reward)
         ends.append(terminated)
     assert rewards == pytest.approx([1.0 - 0.5, 1.0 - 0.5, 6.0 - 0.5])
