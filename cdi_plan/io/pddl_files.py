@@ -24,7 +24,7 @@ from cdi_plan.domain import OBJECT, Domain, Signature
 from cdi_plan.exceptions import InputError
 from cdi_plan.io.pddl_check import check_domain, check_problem
 from cdi_plan.io.problem_text import problem_to_text
-from cdi_plan.pddl_build import NameMap, domain_to_text
+from cdi_plan.pddl_build import ROOT_TYPE, NameMap, domain_to_text
 from cdi_plan.problem import Problem
 
 __all__ = [
@@ -199,8 +199,7 @@ def parse_domain_text(text: str, path: str = "<string>") -> Domain:
 
     aliased = _alias_object_type(text, domain=True)
     domain = _convert(convert_domain, _parse("domain", aliased or text, path), path)
-    if aliased is not None:
-        domain = _unalias_domain(domain)
+    domain = _canonical_types(domain, aliased is not None)
     check_domain(domain, text, path)
     return domain
 
@@ -246,22 +245,53 @@ def _closing(text: str, start: int) -> int:
     return len(text)
 
 
-def _root(t: str) -> str:
-    return OBJECT if t == _OBJECT_ALIAS else t
+def _retype_domain(domain: Domain, alias: str) -> Domain:
+    """Return ``domain`` with the type ``alias`` read as ``object`` (and no longer declared)."""
 
+    def root(t: str) -> str:
+        return OBJECT if t == alias else t
 
-def _unalias_domain(domain: Domain) -> Domain:
-    types = tuple((t, _root(p)) for t, p in domain.types if t != _OBJECT_ALIAS)
+    types = tuple((t, root(p)) for t, p in domain.types if t != alias)
     sigs = [
-        tuple(Signature(s.name, tuple(map(_root, s.types))) for s in group)
+        tuple(Signature(s.name, tuple(map(root, s.types))) for s in group)
         for group in (domain.predicates, domain.functions)
     ]
     ops = tuple(
-        replace(op, parameters=tuple((v, _root(t)) for v, t in op.parameters))
+        replace(op, parameters=tuple((v, root(t)) for v, t in op.parameters))
         for op in domain.operators
     )
-    constants = tuple((c, _root(t)) for c, t in domain.constants)
+    constants = tuple((c, root(t)) for c, t in domain.constants)
     return Domain(domain.name, types, sigs[0], sigs[1], constants, ops)
+
+
+def _printed_root(domain: Domain) -> bool:
+    """Return whether ``domain`` has the root type :mod:`cdi_plan.pddl_build` declares.
+
+    In typed domains the printer writes ``object`` as a declared ``entity`` type, the parent of
+    every other type; read back, it is ``object`` again when ``object`` itself is used nowhere.
+    """
+    parents = dict(domain.types)
+    if parents.get(ROOT_TYPE) != OBJECT:
+        return False
+    for t in parents:
+        seen = {t}
+        while t != ROOT_TYPE:
+            t = parents.get(t, OBJECT)
+            if t == OBJECT or t in seen:
+                return False
+            seen.add(t)
+    used = {t for _, t in domain.constants}
+    used.update(t for s in (*domain.predicates, *domain.functions) for t in s.types)
+    used.update(t for op in domain.operators for _, t in op.parameters)
+    return OBJECT not in used
+
+
+def _canonical_types(domain: Domain, aliased: bool) -> Domain:
+    if aliased:
+        domain = _retype_domain(domain, _OBJECT_ALIAS)
+    if _printed_root(domain):
+        domain = _retype_domain(domain, ROOT_TYPE)
+    return domain
 
 
 def parse_problem_text(text: str, domain: Domain | None = None, path: str = "<string>") -> Problem:
@@ -274,8 +304,11 @@ def parse_problem_text(text: str, domain: Domain | None = None, path: str = "<st
 
     aliased = _alias_object_type(text, domain=False)
     problem = _convert(convert_problem, _parse("problem", aliased or text, path), path)
-    if aliased is not None:
-        objects = [(o, _root(t)) for o, t in problem.objects]
+    roots = {_OBJECT_ALIAS} if aliased is not None else set()
+    if domain is not None and ROOT_TYPE not in dict(domain.types):
+        roots.add(ROOT_TYPE)  # the domain read its printed root type as 'object'
+    if any(t in roots for _, t in problem.objects):
+        objects = [(o, OBJECT if t in roots else t) for o, t in problem.objects]
         problem = Problem.build(
             problem.name, problem.domain_name, objects, problem.init, problem.goal, problem.metric
         )

@@ -29,7 +29,8 @@ def _objects(problem: Problem, domain: Domain, names: NameMap) -> list[str]:
     lines = []
     for typ in sorted(by_type):
         objs = " ".join(sorted(by_type[typ]))
-        lines.append(f"{objs} - {names('type', typ)}" if typ != OBJECT else objs)
+        printed = names("type", typ)  # 'object' prints as the domain's declared root, if any
+        lines.append(f"{objs} - {printed}" if printed != OBJECT else objs)
     return lines
 
 

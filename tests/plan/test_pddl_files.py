@@ -307,3 +307,21 @@ def test_explicit_object_type_is_read_although_pddl_rejects_it() -> None:
         ROOMS_PROBLEM.replace("d1 - door)", "d1 - door thing - object)"), domain
     )
     assert ("thing", "object") in problem.objects
+
+
+def test_printed_root_type_reads_back_as_object_but_a_real_entity_type_stays() -> None:
+    text = ROOMS.replace(
+        "(:types room - place door)",
+        "(:types entity - object room - place door - entity place - entity)",
+    )
+    text = text.replace("(open ?d - door)", "(open ?d - door) (seen ?x - entity)")
+    domain = parse_domain_text(text)  # entity is the root of every type: it is 'object'
+    assert "entity" not in dict(domain.types)
+    assert Signature("seen", ("object",)) in domain.predicates
+    problem = parse_problem_text(
+        ROOMS_PROBLEM.replace("d1 - door)", "d1 - door x - entity)"), domain
+    )
+    assert ("x", "object") in problem.objects
+    kept = ROOMS.replace("(:types room - place door)", "(:types room - place door entity)")
+    kept = kept.replace("(open ?d - door)", "(open ?d - door) (seen ?x - entity)")
+    assert ("entity", "object") in parse_domain_text(kept).types  # door is not under it
