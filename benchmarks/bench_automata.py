@@ -117,6 +117,10 @@ def us(seconds: float | None) -> str:
     return f"{seconds * 1e6:,.1f} µs" if seconds < 1e-3 else f"{seconds * 1e3:,.2f} ms"
 
 
+PIPELINE_COLUMNS = "n states atoms chain machine progression flloat step crm".split()
+PIPELINE_COLUMNS.append("crm cold")
+
+
 def pipeline_row(n: int, flloat_max: int, rng: np.random.Generator) -> list[str]:
     trace = plan_trace(n)
     plan = plan_formula(trace)
@@ -168,11 +172,7 @@ def main() -> None:
     rng = np.random.default_rng(0)
     lengths = [int(x) for x in args.lengths.split(",")]
     print("Plan → machine pipeline (3 literals per checkpoint, an invariant, a fluent):\n")
-    table(
-        ["n", "states", "atoms", "chain", "machine", "progression", "flloat", "step", "crm"]
-        + ["crm cold"],
-        (pipeline_row(n, args.flloat_max, rng) for n in lengths),
-    )
+    table(PIPELINE_COLUMNS, (pipeline_row(n, args.flloat_max, rng) for n in lengths))
     print("\nTranslators on F(p0 & X F(p1 & … X F p_{n-1})):\n")
     small = [int(x) for x in args.translator_lengths.split(",")]
     table(

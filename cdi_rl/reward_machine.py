@@ -26,6 +26,13 @@ from cdi_rl.rm_compile import CompiledGuard, Cubes, compile_cubes, guard_cubes
 __all__ = ["PotentialShaping", "RMEdge", "RewardConfig", "RewardMachine"]
 
 
+_CubeTable = tuple[
+    np.ndarray, np.ndarray, np.ndarray, list[tuple[int, int]], np.ndarray, np.ndarray
+]
+"""All guard cubes as (must, must_not) arrays, each edge's first cube row, each state's edge
+rows, and each edge's target and reward."""
+
+
 @dataclass(frozen=True, slots=True)
 class RewardConfig:
     """How a machine built from an automaton pays.
@@ -71,6 +78,7 @@ class RewardMachine:
     :ivar accepting: the accepting machine states (the plan is complete).
     :ivar edges: the transitions with their rewards; the guards out of a state are exclusive and
         complete.
+    :ivar labels: the machine's labelling function (masks of ``atoms``, cached per state).
     """
 
     atoms: tuple[Atomic, ...]
@@ -90,7 +98,7 @@ class RewardMachine:
         init=False, repr=False, compare=False
     )
     _dead: frozenset[int] = field(init=False, repr=False, compare=False)
-    _table: list[Any] = field(init=False, repr=False, compare=False)
+    _table: list[_CubeTable] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         n = len(self.states)
@@ -247,29 +255,30 @@ class RewardMachine:
         """
         masks = self.masks(labels)
         unique, inverse = np.unique(masks, return_inverse=True)
-        fresh = [i for i, m in enumerate(unique) if int(m) not in self._columns]
+        inverse = inverse.reshape(-1)
+        fresh = [int(m) for m in unique if int(m) not in self._columns]
         if len(fresh) > _VECTORISE_AFTER and masks.dtype == np.int64:
-            self._fill_columns(unique[fresh])
+            nxt, rew = self._vectorised(unique)
+            self._remember(unique, nxt, rew)
+            return nxt[:, inverse], rew[:, inverse]
         cols = [self._column(int(m)) for m in unique]
         if not cols:
             empty = (self.n_states, 0)
             return np.zeros(empty, dtype=np.int64), np.zeros(empty, dtype=np.float32)
         nxt = np.stack([c[0] for c in cols], axis=1)
         rew = np.stack([c[1] for c in cols], axis=1)
-        inverse = inverse.reshape(-1)
         return nxt[:, inverse], rew[:, inverse]
 
-    def _fill_columns(self, masks: np.ndarray) -> None:
-        """Cache the steps from every state for many new labels at once, with numpy."""
+    def _remember(self, masks: np.ndarray, nxt: np.ndarray, rew: np.ndarray) -> None:
+        """Cache the per-state steps of labels computed together (columns are views)."""
         if len(self._columns) + len(masks) > 1 << 16:
             self._columns.clear()
-        nxt, rew = self._vectorised(masks)
-        for j, mask in enumerate(masks):
-            self._columns[int(mask)] = (nxt[:, j], rew[:, j])
+        for j, mask in enumerate(masks.tolist()):
+            self._columns[mask] = (nxt[:, j], rew[:, j])
 
     def _vectorised(self, masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Evaluate every cube of every guard on a batch of masks at once, with numpy."""
-        must, must_not, starts, spans = self._cube_table()
+        must, must_not, starts, spans, targets, rewards = self._cube_table()
         m = masks.astype(np.int64)[None, :]
         hits = ((m & must[:, None]) == must[:, None]) & ((m & must_not[:, None]) == 0)
         edge_hits = np.logical_or.reduceat(hits, starts, axis=0)
@@ -277,15 +286,14 @@ class RewardMachine:
         rew = np.empty((self.n_states, len(masks)), dtype=np.float32)
         for u, (lo, hi) in enumerate(spans):
             rows = edge_hits[lo:hi]
-            if not rows.any(axis=0).all():
-                raise ValueError(f"no edge out of machine state {u} accepts some label")
             first = rows.argmax(axis=0)  # the first edge that holds, as in step
-            edges = self._cubes[u]
-            nxt[u] = np.array([t for _, t, _ in edges], dtype=np.int64)[first]
-            rew[u] = np.array([r for _, _, r in edges], dtype=np.float32)[first]
+            if not rows[first, np.arange(len(masks))].all():
+                raise ValueError(f"no edge out of machine state {u} accepts some label")
+            nxt[u] = targets[lo:hi][first]
+            rew[u] = rewards[lo:hi][first]
         return nxt, rew
 
-    def _cube_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[tuple[int, int]]]:
+    def _cube_table(self) -> _CubeTable:
         """Return all cubes as arrays, each edge's first cube row, and each state's edge rows."""
         if self._table:
             return self._table[0]
@@ -305,6 +313,8 @@ class RewardMachine:
             np.array(must_not, dtype=np.int64),
             np.array(starts, dtype=np.intp),
             spans,
+            np.array([t for edges in self._cubes for _, t, _ in edges], dtype=np.int64),
+            np.array([r for edges in self._cubes for _, _, r in edges], dtype=np.float32),
         )
         self._table.append(table)
         return table

@@ -1,8 +1,8 @@
 import json
-from itertools import pairwise
 import shutil
 import warnings
 from fractions import Fraction
+from itertools import pairwise
 
 import numpy as np
 import pytest
@@ -168,6 +168,28 @@ def test_config_and_value_iteration_errors(rm):
         rm.values(1.5)
 
 
+def test_incomplete_machines_are_reported():
+    from cdi_rl.reward_machine import RMEdge
+
+    a = parse("a")
+    machine = RewardMachine(
+        (a,),
+        (parse("F a"), parse("true")),
+        0,
+        frozenset({1}),
+        (RMEdge(0, 1, a, 1.0), RMEdge(1, 1, parse("true"), 0.0)),
+    )
+    assert machine.step(0, S("a")) == (1, 1.0)
+    with pytest.raises(ValueError, match="no edge out of machine state 0"):
+        machine.step(0, S())
+    with pytest.raises(ValueError, match="no edge out of machine state 0"):
+        machine.counterfactual(np.zeros((3, 1), dtype=bool))
+    with pytest.raises(ValueError, match="leaves the machine"):
+        RewardMachine((a,), (a,), 0, frozenset(), (RMEdge(0, 2, a, 0.0),))
+    with pytest.raises(ValueError, match="not one of the machine's atoms"):
+        RewardMachine((), (a,), 0, frozenset(), (RMEdge(0, 0, a, 0.0),))
+
+
 def test_one_hot(rm):
     assert rm.one_hot(2).tolist() == [0, 0, 1, 0, 0]
 
@@ -268,3 +290,16 @@ def test_cli(rm, tmp_path):
         assert drawn.exit_code == 1 and "Graphviz" in drawn.output
     else:
         assert drawn.exit_code == 0 and png.read_bytes().startswith(b"\x89PNG")
+
+
+def test_reward_machine_modules_load_neither_torch_nor_gymnasium():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, cdi_rl.ltl, cdi_rl.automata, cdi_rl.plan_ltl, cdi_rl.reward_machine, "
+        "cdi_rl.labeling, cdi_rl.rm_io; "
+        "print(sorted(m for m in ('torch', 'gymnasium', 'flloat') if m in sys.modules))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "[]"
