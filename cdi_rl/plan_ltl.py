@@ -129,13 +129,7 @@ def plan_formula(
     :raises InputError: no state, lengths that disagree, or an invariant atom that some state
         of the plan violates.
     """
-    if not states:
-        raise InputError("a plan trace needs at least its initial state")
-    n = len(states) - 1
-    if actions is not None and len(actions) != n:
-        raise InputError(f"{len(actions)} actions for a trace of {n} steps")
-    if preconditions is not None and len(preconditions) != n:
-        raise InputError(f"{len(preconditions)} preconditions for a trace of {n} steps")
+    n = _steps(states, actions, preconditions)
     checkpoints: list[Formula] = []
     steps: list[int] = []
     for t in range(1, n + 1):
@@ -146,6 +140,22 @@ def plan_formula(
             steps.append(t)
     acts = tuple(actions[t - 1] for t in steps) if actions is not None else (None,) * len(steps)
     return PlanFormula(tuple(checkpoints), _invariant(states, invariant), tuple(steps), acts)
+
+
+def _steps(
+    states: Sequence[State],
+    actions: Sequence[Atom | None] | None,
+    preconditions: Sequence[Formula | None] | None,
+) -> int:
+    """Return the number of steps, checking that the per-step sequences agree with it."""
+    if not states:
+        raise InputError("a plan trace needs at least its initial state")
+    n = len(states) - 1
+    if actions is not None and len(actions) != n:
+        raise InputError(f"{len(actions)} actions for a trace of {n} steps")
+    if preconditions is not None and len(preconditions) != n:
+        raise InputError(f"{len(preconditions)} preconditions for a trace of {n} steps")
+    return n
 
 
 def step_label(

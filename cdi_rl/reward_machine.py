@@ -21,16 +21,10 @@ from cdi_rl.automata import Automaton, plan_automaton, progression_automaton
 from cdi_rl.labeling import LabelingFunction
 from cdi_rl.ltl import Atomic, Formula, parse
 from cdi_rl.plan_ltl import plan_formula
-from cdi_rl.rm_compile import CompiledGuard, Cubes, compile_cubes, guard_cubes
+from cdi_rl.rm_compile import CompiledGuard, Cubes, CubeTable, compile_cubes, guard_cubes
+from cdi_rl.shaping import PotentialShaping
 
-__all__ = ["PotentialShaping", "RMEdge", "RewardConfig", "RewardMachine"]
-
-
-_CubeTable = tuple[
-    np.ndarray, np.ndarray, np.ndarray, list[tuple[int, int]], np.ndarray, np.ndarray
-]
-"""All guard cubes as (must, must_not) arrays, each edge's first cube row, each state's edge
-rows, and each edge's target and reward."""
+__all__ = ["PotentialShaping", "RMEdge", "RewardConfig", "RewardMachine"]  # shaping re-exported
 
 
 @dataclass(frozen=True, slots=True)
@@ -98,7 +92,7 @@ class RewardMachine:
         init=False, repr=False, compare=False
     )
     _dead: frozenset[int] = field(init=False, repr=False, compare=False)
-    _table: list[_CubeTable] = field(init=False, repr=False, compare=False)
+    _table: list[CubeTable] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         n = len(self.states)
@@ -277,47 +271,9 @@ class RewardMachine:
             self._columns[mask] = (nxt[:, j], rew[:, j])
 
     def _vectorised(self, masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Evaluate every cube of every guard on a batch of masks at once, with numpy."""
-        must, must_not, starts, spans, targets, rewards = self._cube_table()
-        m = masks.astype(np.int64)[None, :]
-        hits = ((m & must[:, None]) == must[:, None]) & ((m & must_not[:, None]) == 0)
-        edge_hits = np.logical_or.reduceat(hits, starts, axis=0)
-        nxt = np.empty((self.n_states, len(masks)), dtype=np.int64)
-        rew = np.empty((self.n_states, len(masks)), dtype=np.float32)
-        for u, (lo, hi) in enumerate(spans):
-            rows = edge_hits[lo:hi]
-            first = rows.argmax(axis=0)  # the first edge that holds, as in step
-            if not rows[first, np.arange(len(masks))].all():
-                raise ValueError(f"no edge out of machine state {u} accepts some label")
-            nxt[u] = targets[lo:hi][first]
-            rew[u] = rewards[lo:hi][first]
-        return nxt, rew
-
-    def _cube_table(self) -> _CubeTable:
-        """Return all cubes as arrays, each edge's first cube row, and each state's edge rows."""
-        if self._table:
-            return self._table[0]
-        must: list[int] = []
-        must_not: list[int] = []
-        starts: list[int] = []
-        spans: list[tuple[int, int]] = []
-        for edges in self._cubes:
-            spans.append((len(starts), len(starts) + len(edges)))
-            for cubes, _, _ in edges:
-                starts.append(len(must))
-                for p, n in cubes or ((1, 1),):  # (1, 1) never holds: a false guard
-                    must.append(p)
-                    must_not.append(n)
-        table = (
-            np.array(must, dtype=np.int64),
-            np.array(must_not, dtype=np.int64),
-            np.array(starts, dtype=np.intp),
-            spans,
-            np.array([t for edges in self._cubes for _, t, _ in edges], dtype=np.int64),
-            np.array([r for edges in self._cubes for _, _, r in edges], dtype=np.float32),
-        )
-        self._table.append(table)
-        return table
+        if not self._table:
+            self._table.append(CubeTable.build(self._cubes))
+        return self._table[0].evaluate(masks)
 
     def _column(self, mask: int) -> tuple[np.ndarray, np.ndarray]:
         hit = self._columns.get(mask)
@@ -335,30 +291,10 @@ class RewardMachine:
     # -- shaping --------------------------------------------------------------------------
 
     def values(self, gamma: float, *, tol: float = 1e-9, max_iter: int = 100_000) -> np.ndarray:
-        """Return optimal machine-state values by value iteration.
+        """Return optimal machine-state values; see :func:`cdi_rl.shaping.machine_values`."""
+        from cdi_rl.shaping import machine_values
 
-        The machine is read as a deterministic MDP whose actions are its edges (an agent that
-        can produce any label): ``V(u) = max_e r_e + gamma * V(target_e)``, with ``V = 0`` in
-        :attr:`terminal` states (the episode ends there).
-
-        :param gamma: the discount, ``0 ≤ gamma < 1`` (``gamma = 1`` is allowed when no cycle
-            pays a positive reward).
-        """
-        if not 0 <= gamma <= 1:
-            raise ValueError(f"gamma must lie in [0, 1], not {gamma}")
-        terminal = self.terminal
-        v = np.zeros(self.n_states)
-        for _ in range(max_iter):
-            new = np.array(
-                [
-                    0.0 if u in terminal else max(r + gamma * v[t] for _, t, r in self._out[u])
-                    for u in range(self.n_states)
-                ]
-            )
-            if np.max(np.abs(new - v), initial=0.0) <= tol:
-                return new
-            v = new
-        raise ValueError("value iteration did not converge: a positive-reward cycle with gamma=1?")
+        return machine_values(self, gamma, tol=tol, max_iter=max_iter)
 
     def shaping(
         self,
@@ -369,53 +305,12 @@ class RewardMachine:
         gamma_vi: float | None = None,
         scale: float = 1.0,
     ) -> PotentialShaping:
-        """Return potential-based shaping ``F(u, u') = gamma * Φ(u') - Φ(u)`` for this machine.
+        """Return potential-based shaping; see :func:`cdi_rl.shaping.machine_shaping`."""
+        from cdi_rl.shaping import machine_shaping
 
-        ``Φ(u) = sign · scale · V(u)`` (``potential="value"``, :meth:`values` with ``gamma_vi``,
-        default ``gamma``) or ``Φ(u) = sign · scale · d(u)`` (``"distance"``, edges to acceptance;
-        dead states one more than the farthest live one). ``Φ`` is 0 in :attr:`terminal` states.
-        On an optimal edge of reward ``r``, ``r + F = r + sign · ((gamma - gamma_vi) · V(u') - r)``:
-        ``sign=-1`` doubles the progress signal, ``sign=+1`` cancels it (equal discounts). For
-        distances, ``sign=-1`` makes ``Φ`` grow towards acceptance. See docs/reward_machines.md.
-        """
-        if sign not in (1, -1):
-            raise ValueError(f"sign must be +1 or -1, not {sign}")
-        if potential == "value":
-            base = self.values(gamma if gamma_vi is None else gamma_vi)
-        elif potential == "distance":
-            dist = self.automaton.distances()
-            far = max((d for d in dist if d is not None), default=0) + 1
-            base = np.array([far if d is None else d for d in dist], dtype=float)
-        else:
-            raise ValueError(f"potential must be 'value' or 'distance', not {potential!r}")
-        phi = sign * scale * base
-        phi[list(self.terminal)] = 0.0
-        return PotentialShaping(tuple(float(p) for p in phi), gamma)
-
-
-@dataclass(frozen=True, slots=True)
-class PotentialShaping:
-    """Potential-based shaping over machine states (Ng, Harada & Russell, 1999).
-
-    :ivar potential: ``Φ(u)`` per machine state (0 for states that end an episode).
-    :ivar gamma: the agent's discount.
-    """
-
-    potential: tuple[float, ...]
-    gamma: float
-    _phi: np.ndarray = field(init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "_phi", np.asarray(self.potential, dtype=np.float64))
-
-    def reward(self, state: int, next_state: int) -> float:
-        """Return ``gamma * Φ(next_state) - Φ(state)``."""
-        return self.gamma * self.potential[next_state] - self.potential[state]
-
-    def rewards(self, states: np.ndarray, next_states: np.ndarray) -> np.ndarray:
-        """Return the shaping term elementwise for arrays of machine states (``float32``)."""
-        shaped = self.gamma * self._phi[next_states] - self._phi[states]
-        return np.asarray(shaped, dtype=np.float32)
+        return machine_shaping(
+            self, gamma=gamma, sign=sign, potential=potential, gamma_vi=gamma_vi, scale=scale
+        )
 
 
 _VECTORISE_AFTER = 16

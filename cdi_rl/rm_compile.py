@@ -7,12 +7,16 @@ masks, and the guard holds on a mask ``m`` when some cube has ``m & must == must
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
 
 from cdi_rl.ltl import And, Atomic, Compare, Const, Formula, Implies, Not, Or, Prop, neg, to_str
 
 __all__ = [
     "CompiledGuard",
+    "CubeTable",
     "Cubes",
     "compile_cubes",
     "compile_guard",
@@ -106,3 +110,69 @@ def _literal_cubes(guard: Formula, index: Mapping[Atomic, int]) -> list[tuple[in
     if isinstance(guard, Or):
         return cubes
     return [] if must & must_not else [(must, must_not)]
+
+
+@dataclass(frozen=True, slots=True)
+class CubeTable:
+    """Every guard of a machine as arrays, to step a batch of label masks at once with numpy.
+
+    :ivar must: per cube row, the bits that must be set.
+    :ivar must_not: per cube row, the bits that must be clear.
+    :ivar starts: per edge, its first cube row (edges ordered by state).
+    :ivar spans: per state, the range of its edges.
+    :ivar targets: per edge, its target state.
+    :ivar rewards: per edge, its reward.
+    """
+
+    must: np.ndarray
+    must_not: np.ndarray
+    starts: np.ndarray
+    spans: tuple[tuple[int, int], ...]
+    targets: np.ndarray
+    rewards: np.ndarray
+
+    @classmethod
+    def build(cls, edges_per_state: Sequence[Sequence[tuple[Cubes, int, float]]]) -> CubeTable:
+        """Lay out ``(cubes, target, reward)`` edges, grouped by source state (masks ≤ 62 bits)."""
+        must: list[int] = []
+        must_not: list[int] = []
+        starts: list[int] = []
+        spans: list[tuple[int, int]] = []
+        for edges in edges_per_state:
+            spans.append((len(starts), len(starts) + len(edges)))
+            for cubes, _, _ in edges:
+                starts.append(len(must))
+                for p, n in cubes or ((1, 1),):  # (1, 1) never holds: a false guard
+                    must.append(p)
+                    must_not.append(n)
+        flat = [e for edges in edges_per_state for e in edges]
+        return cls(
+            np.array(must, dtype=np.int64),
+            np.array(must_not, dtype=np.int64),
+            np.array(starts, dtype=np.intp),
+            tuple(spans),
+            np.array([t for _, t, _ in flat], dtype=np.int64),
+            np.array([r for _, _, r in flat], dtype=np.float32),
+        )
+
+    def evaluate(self, masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Return next states and rewards, ``(n_states, batch)``, taking each state's first edge.
+
+        :raises ValueError: some label satisfies no edge out of some state.
+        """
+        m = masks.astype(np.int64)[None, :]
+        hits = ((m & self.must[:, None]) == self.must[:, None]) & (
+            (m & self.must_not[:, None]) == 0
+        )
+        edge_hits = np.logical_or.reduceat(hits, self.starts, axis=0)
+        nxt = np.empty((len(self.spans), len(masks)), dtype=np.int64)
+        rew = np.empty((len(self.spans), len(masks)), dtype=np.float32)
+        columns = np.arange(len(masks))
+        for u, (lo, hi) in enumerate(self.spans):
+            rows = edge_hits[lo:hi]
+            first = rows.argmax(axis=0)  # the first edge that holds, as in a single step
+            if not rows[first, columns].all():
+                raise ValueError(f"no edge out of machine state {u} accepts some label")
+            nxt[u] = self.targets[lo:hi][first]
+            rew[u] = self.rewards[lo:hi][first]
+        return nxt, rew
