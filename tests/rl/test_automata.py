@@ -302,3 +302,37 @@ def test_chain_agrees_with_flloat_automaton(length, invariant):
             continue  # flloat's automata disagree on the empty word convention
         word = [{a.atom.name: a in letter for a in atoms} for letter in trace]
         assert theirs.accepts(word) == ours.accepts(trace)
+
+
+POOL = [Atom("at", (o, p)) for o in ("can", "box") for p in ("table", "drop")] + [Atom("lit")]
+
+
+@st.composite
+def plan_traces(draw):
+    """Random symbolic traces: each step flips some atoms and may change a fluent."""
+    keep = Atom("on", ("table", "floor"))
+    facts = set(draw(st.sets(st.sampled_from(POOL))))
+    level = draw(st.integers(0, 3))
+    states = [State(frozenset(facts | {keep}), FluentMap({Atom("level"): level}))]
+    for _ in range(draw(st.integers(0, 5))):
+        facts ^= set(draw(st.sets(st.sampled_from(POOL), max_size=2)))
+        level += draw(st.integers(-1, 1))
+        states.append(State(frozenset(facts | {keep}), FluentMap({Atom("level"): level})))
+    return states
+
+
+@settings(max_examples=60, deadline=None)
+@given(plan_traces(), st.sampled_from(["bound", "equal"]), st.booleans(), st.data())
+def test_a_plan_trace_satisfies_its_own_formula(trace, numeric, deletes, data):
+    plan = plan_formula(trace, numeric=numeric, deletes=deletes)
+    automaton = plan_automaton(plan)
+    executed = trace[1:]
+    assert holds(plan.formula, executed)
+    assert automaton.accepts(executed)
+    assert automaton.run(executed)[-1] == len(plan.checkpoints)
+    # the automaton agrees with the semantics on real states, comparisons included
+    shuffled = data.draw(st.permutations(executed))
+    dropped = executed[: data.draw(st.integers(0, len(executed)))]
+    stutter = [s for s in executed for _ in range(2)]
+    for other in (shuffled, dropped, stutter, list(reversed(executed))):
+        assert automaton.accepts(other) == holds(plan.formula, other)
