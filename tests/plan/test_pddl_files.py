@@ -2,6 +2,7 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 
@@ -145,7 +146,27 @@ def test_unsupported_features_are_named(
         assert feature in message
 
 
-def test_syntax_error_has_file_line_column_and_restores_tracebacklimit() -> None:
+@pytest.fixture
+def no_tracebacklimit() -> Iterator[None]:
+    """Run with ``sys.tracebacklimit`` unset (other code may have set it), then put it back."""
+    saved = sys.__dict__.get("tracebacklimit", _MISSING)
+    if hasattr(sys, "tracebacklimit"):
+        del sys.tracebacklimit
+    try:
+        yield
+    finally:
+        if saved is not _MISSING:
+            sys.tracebacklimit = saved  # type: ignore[assignment]
+        elif hasattr(sys, "tracebacklimit"):
+            del sys.tracebacklimit
+
+
+_MISSING = object()
+
+
+def test_syntax_error_has_file_line_column_and_restores_tracebacklimit(
+    no_tracebacklimit: None,
+) -> None:
     assert not hasattr(sys, "tracebacklimit")
     bad = ROOMS.replace(":parameters ()", ":parameters ( & )")
     line = next(i for i, text in enumerate(bad.splitlines(), 1) if "&" in text)
@@ -162,14 +183,11 @@ def test_syntax_error_has_file_line_column_and_restores_tracebacklimit() -> None
     assert not hasattr(sys, "tracebacklimit")  # pddl leaves it at 0; we restore "unset"
 
 
-def test_tracebacklimit_value_is_kept() -> None:
+def test_tracebacklimit_value_is_kept(no_tracebacklimit: None) -> None:
     sys.tracebacklimit = 7
-    try:
-        with pytest.raises(InputError):
-            parse_problem_text("(define (problem", None, "p.pddl")
-        assert sys.tracebacklimit == 7
-    finally:
-        del sys.tracebacklimit
+    with pytest.raises(InputError):
+        parse_problem_text("(define (problem", None, "p.pddl")
+    assert sys.tracebacklimit == 7
 
 
 def test_unexpected_end_of_file() -> None:
