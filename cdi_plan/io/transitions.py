@@ -7,7 +7,6 @@ One JSON object per line with ``state`` and ``next_state`` (required) and ``acti
 from __future__ import annotations
 
 import json
-import re
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from fractions import Fraction
@@ -17,7 +16,7 @@ from cdi_plan.exceptions import InputError
 from cdi_plan.model import EMPTY_FLUENTS, Atom, FluentMap, Number, State, Transition, parse_atom
 from cdi_plan.model import PARSED_ATOMS as _ATOMS
 
-__all__ = ["Record", "iter_records", "transition_to_json"]
+__all__ = ["Record", "iter_records", "number_text", "state_to_json", "transition_to_json"]
 
 KEYS = ("state", "next_state", "action", "objects", "cost", "episode", "success")
 _STATE_CACHE_LIMIT = 20_000
@@ -184,23 +183,16 @@ def iter_records(stream: IO[str] | Iterable[str], path: str = "<input>") -> Iter
         yield Record(number, transition, objects)
 
 
-def _json_number(value: Number) -> int | float | str:
-    """Return an int, an exactly equal float, or the exact decimal text (marked for splicing)."""
+def number_text(value: Number) -> str:
+    """Return the JSON text of an exact number (see ``docs/transitions.md``).
+
+    An integer as an integer; a fraction whose denominator has no prime factor but 2 and 5 as its
+    exact decimal expansion (``3/8`` -> ``0.375``); any other fraction as the shortest
+    round-tripping double (``1/3`` -> ``0.3333333333333333``: the one inexact case).
+    """
     frac = Fraction(value)
     if frac.denominator == 1:
-        return frac.numerator
-    as_float = float(frac)
-    if Fraction(as_float) == frac:
-        return as_float
-    return _DECIMAL_MARK + _decimal_text(frac)
-
-
-_DECIMAL_MARK = "\u0000decimal:"
-_MARKED = re.compile(r'"\\u0000decimal:([-0-9.]+)"')
-
-
-def _decimal_text(frac: Fraction) -> str:
-    """Return the exact decimal expansion, or 17 significant digits if it does not terminate."""
+        return str(frac.numerator)
     den, twos, fives = frac.denominator, 0, 0
     while den % 2 == 0:
         den, twos = den // 2, twos + 1
@@ -215,23 +207,24 @@ def _decimal_text(frac: Fraction) -> str:
     return f"{sign}{digits[:-places]}.{digits[-places:]}"
 
 
-def _state_json(state: State) -> dict[str, bool | int | float | str]:
-    out: dict[str, bool | int | float | str] = {str(a): True for a in sorted(state.facts)}
-    out.update({str(f): _json_number(v) for f, v in sorted(state.fluents.items())})
-    return out
+def state_to_json(state: State) -> str:
+    """Return the JSON text of a state: its true atoms, then its fluents, each sorted."""
+    parts = [f"{json.dumps(str(a))}: true" for a in sorted(state.facts)]
+    parts += [f"{json.dumps(str(f))}: {number_text(v)}" for f, v in sorted(state.fluents.items())]
+    return "{" + ", ".join(parts) + "}"
 
 
 def transition_to_json(t: Transition, objects: Mapping[str, str] | None = None) -> str:
     """Return the JSONL line (without newline) of ``t``; optional keys only when set."""
-    data: dict[str, Any] = {"state": _state_json(t.state), "next_state": _state_json(t.next_state)}
+    parts = [f'"state": {state_to_json(t.state)}', f'"next_state": {state_to_json(t.next_state)}']
     if t.action is not None:
-        data["action"] = str(t.action)
+        parts.append(f'"action": {json.dumps(str(t.action))}')
     if objects:
-        data["objects"] = dict(sorted(objects.items()))
+        parts.append(f'"objects": {json.dumps(dict(sorted(objects.items())))}')
     if t.cost is not None:
-        data["cost"] = _json_number(t.cost)
+        parts.append(f'"cost": {number_text(t.cost)}')
     if t.episode is not None:
-        data["episode"] = t.episode
+        parts.append(f'"episode": {json.dumps(t.episode)}')
     if not t.success:
-        data["success"] = False
-    return _MARKED.sub(r"\1", json.dumps(data, separators=(",", ":")))
+        parts.append('"success": false')
+    return "{" + ", ".join(parts) + "}"

@@ -30,9 +30,10 @@ from unified_planning.exceptions import UPInvalidActionError
 from unified_planning.model.walkers import StateEvaluator
 
 from cdi_plan.exceptions import InputError
+from cdi_plan.io.transitions import number_text
 from cdi_plan.planning.up_reader import quiet_environment, read_problem
 
-__all__ = ["MAX_GROUNDINGS", "WalkRecord", "format_number", "format_record", "random_walk"]
+__all__ = ["MAX_GROUNDINGS", "WalkRecord", "format_record", "random_walk"]
 
 Number = int | Fraction
 Value = bool | Number
@@ -380,7 +381,7 @@ def format_record(record: WalkRecord, *, with_action: bool = True) -> str:
     if record.objects is not None:
         parts.append(f'"objects": {json.dumps(dict(sorted(record.objects.items())))}')
     if record.cost is not None:
-        parts.append(f'"cost": {format_number(record.cost)}')
+        parts.append(f'"cost": {number_text(record.cost)}')
     parts.append(f'"episode": {json.dumps(record.episode)}')
     parts.append('"success": true')
     return "{" + ", ".join(parts) + "}"
@@ -390,32 +391,6 @@ def _format_state(state: Mapping[str, Value]) -> str:
     items = []
     for key in sorted(state):
         value = state[key]
-        text = ("true" if value else "false") if isinstance(value, bool) else format_number(value)
+        text = ("true" if value else "false") if isinstance(value, bool) else number_text(value)
         items.append(f"{json.dumps(key)}: {text}")
     return "{" + ", ".join(items) + "}"
-
-
-def format_number(value: Number) -> str:
-    """Return ``value`` as a JSON number: exact for integers and finite decimals.
-
-    An ``int`` is written as an integer; a :class:`~fractions.Fraction` whose denominator has no
-    prime factor other than 2 and 5 as its exact decimal expansion (``3/8`` -> ``0.375``). Any other
-    fraction (``1/3``) has no exact JSON form and is written as the nearest double, in the
-    shortest form that reads back to it (``repr(float)``).
-    """
-    if isinstance(value, int):
-        return str(value)
-    if value.denominator == 1:
-        return str(value.numerator)
-    den, twos, fives = value.denominator, 0, 0
-    while den % 2 == 0:
-        den, twos = den // 2, twos + 1
-    while den % 5 == 0:
-        den, fives = den // 5, fives + 1
-    if den != 1:
-        return repr(float(value))
-    digits = max(twos, fives)
-    scaled = abs(value.numerator) * 10**digits // value.denominator
-    sign = "-" if value < 0 else ""
-    whole, frac = divmod(scaled, 10**digits)
-    return f"{sign}{whole}.{frac:0{digits}d}"

@@ -17,6 +17,7 @@ import gymnasium as gym
 import numpy as np
 
 from cdi_plan.exceptions import InputError
+from cdi_plan.io.transitions import number_text, state_to_json
 from cdi_plan.model import Atom, Number, State
 from cdi_rl.envs.detector import Detector
 
@@ -32,37 +33,6 @@ OBJECT_TYPES: dict[str, str] = {
     "switch": "zone",
 }
 """The PDDL type of each object the tabletop detector names."""
-
-
-def number_text(value: Number) -> str:
-    """Return the exact JSON text of ``value`` as ``docs/transitions.md`` asks.
-
-    Integers as integers, fractions whose denominator has only the factors 2 and 5 as their exact
-    decimal expansion, any other fraction as the shortest round-tripping double.
-    """
-    if isinstance(value, int):
-        return str(value)
-    if value.denominator == 1:
-        return str(value.numerator)
-    den, twos, fives = value.denominator, 0, 0
-    while den % 2 == 0:
-        den, twos = den // 2, twos + 1
-    while den % 5 == 0:
-        den, fives = den // 5, fives + 1
-    if den != 1:
-        return repr(float(value))
-    places = max(twos, fives)
-    scaled = abs(value.numerator) * (10**places // value.denominator)
-    digits = str(scaled).rjust(places + 1, "0")
-    sign = "-" if value < 0 else ""
-    return f"{sign}{digits[:-places]}.{digits[-places:]}"
-
-
-def state_to_json(state: State) -> str:
-    """Return ``state`` as the JSON text of a transition-file state: true atoms, fluent values."""
-    parts = [f"{json.dumps(str(a))}:true" for a in sorted(state.facts)]
-    parts += [f"{json.dumps(str(f))}:{number_text(v)}" for f, v in sorted(state.fluents.items())]
-    return "{" + ",".join(parts) + "}"
 
 
 class TransitionRecorder(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray]):

@@ -17,6 +17,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from cdi_plan.exceptions import InputError
+from cdi_plan.io.transitions import number_text
 from tests.plan.pddl_oracle import Oracle, initial_atoms
 
 FIXTURES = Path(__file__).parents[1] / "fixtures"
@@ -304,8 +305,8 @@ def test_importing_cdi_plan_does_not_import_unified_planning() -> None:
 @given(st.fractions(), st.integers(0, 6), st.integers(0, 6))
 def test_format_number_is_exact_for_finite_decimals(f: Fraction, twos: int, fives: int) -> None:
     value = Fraction(f.numerator, 2**twos * 5**fives)
-    text = walk_mod.format_number(value)
+    text = number_text(value)
     assert Fraction(text) == value
     assert ("." in text) == (value.denominator != 1)
-    assert walk_mod.format_number(7) == "7" and walk_mod.format_number(Fraction(-6, 3)) == "-2"
-    assert float(walk_mod.format_number(Fraction(1, 3))) == 1 / 3
+    assert number_text(7) == "7" and number_text(Fraction(-6, 3)) == "-2"
+    assert float(number_text(Fraction(1, 3))) == 1 / 3
