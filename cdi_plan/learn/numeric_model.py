@@ -213,12 +213,6 @@ def numeric_model(
         if fit is None:
             notes.append(f"no consistent numeric effect on {target}: left out")
             continue
-        if not fit.determined and any(mono for mono, _ in fit.effect.expr.terms):
-            notes.append(
-                f"{target}: {fit.rows} observation(s) do not determine an effect that depends on "
-                "other fluents: left out"
-            )
-            continue
         effects.append(fit.effect)
         if not fit.determined:
             notes.append(f"{target}: effect fitted on {fit.rows} observation(s) only")
