@@ -1,19 +1,27 @@
 """Compare a learned domain with the true one: syntactic precision and recall as in AMLGym.
 
 For every operator of the true domain, the learned operator of the same name (case-insensitive,
-``-`` and ``_`` equivalent) is compared with it in four categories: positive preconditions,
-negative preconditions, add effects and delete effects. Parameters are matched by position: the
+``-`` and ``_`` equivalent) is compared with it in four classical categories (positive
+preconditions, negative preconditions, add effects, delete effects) and two numeric ones (numeric
+preconditions, numeric effects). Parameters are matched by position: the
 learned operator's ``i``-th parameter is renamed to the true operator's ``i``-th one before lifted
 literals are compared as sets. Per category and per operator::
 
     precision = TP / (TP + FP)   (1 when TP + FP = 0: nothing learned, nothing wrong)
     recall    = TP / (TP + FN)   (1 when TP + FN = 0: nothing to find)
 
-An operator's overall precision and recall pool the counts of its four categories; the domain's
+An operator's overall precision and recall pool the counts of all its categories; the domain's
 scores are the means over the true domain's operators (macro-averaged). A true operator with no
 learned counterpart counts as one with no preconditions and no effects (precision 1, recall 0 in
 every non-empty category), as in AMLGym; learned operators absent from the true domain are listed
-but not scored. Numeric conditions and effects (``total-cost`` included) are not scored.
+but not scored.
+
+Numeric conditions and effects are compared in a canonical form (:class:`cdi_plan.numeric.Expr`,
+exact fractions): a condition ``lhs OP rhs`` becomes ``lhs - rhs OP' 0`` with ``OP'`` one of
+``<=``, ``<``, ``=``, scaled so that its first non-constant monomial has coefficient ``±1``
+(``+1`` for ``=``); an effect becomes the fluent's new value as an expression of the pre-state
+(``(decrease f e)`` is ``f := f - e``, the same as ``(increase f (- e))`` and
+``(assign f (- f e))``). Effects on ``total-cost`` (``:action-costs`` bookkeeping) are not scored.
 ``docs/evaluation.md`` has the details.
 
 Pure: works on :mod:`pddl` package objects and never imports unified-planning.
@@ -27,17 +35,23 @@ import sys
 from collections.abc import Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
 import pddl.core
+import pddl.logic.functions as fn
 from pddl.logic.base import And, Not
 from pddl.logic.predicates import EqualTo, Predicate
 
 from cdi_plan.exceptions import InputError
+from cdi_plan.model import Atom
+from cdi_plan.numeric import Expr
 
 __all__ = [
+    "ALL_CATEGORIES",
     "CATEGORIES",
+    "NUMERIC_CATEGORIES",
     "EvaluationReport",
     "OperatorScore",
     "Score",
@@ -48,7 +62,13 @@ __all__ = [
 ]
 
 CATEGORIES = ("pos_pre", "neg_pre", "add", "del")
-"""The four scored categories: positive and negative preconditions, add and delete effects."""
+"""The four classical categories: positive and negative preconditions, add and delete effects."""
+
+NUMERIC_CATEGORIES = ("num_pre", "num_eff")
+"""The two numeric categories: numeric preconditions and numeric effects (canonical forms)."""
+
+ALL_CATEGORIES = CATEGORIES + NUMERIC_CATEGORIES
+"""Every scored category, classical first."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -80,8 +100,14 @@ class OperatorScore:
     :ivar name: the true operator's name.
     :ivar learned: the learned operator's name, or ``None`` when the learned domain lacks it.
     :ivar scores: one :class:`Score` per category, in the order of :data:`CATEGORIES`.
-    :ivar missing: ``(category, literal)`` pairs in the true operator only (false negatives).
-    :ivar extra: ``(category, literal)`` pairs in the learned operator only (false positives).
+    :ivar missing: classical ``(category, literal)`` pairs in the true operator only (false
+        negatives).
+    :ivar extra: classical ``(category, literal)`` pairs in the learned operator only (false
+        positives).
+    :ivar numeric: one :class:`Score` per numeric category, in the order of
+        :data:`NUMERIC_CATEGORIES`.
+    :ivar numeric_missing: numeric ``(category, canonical form)`` pairs in the true operator only.
+    :ivar numeric_extra: numeric ``(category, canonical form)`` pairs in the learned operator only.
     """
 
     name: str
@@ -89,15 +115,19 @@ class OperatorScore:
     scores: tuple[Score, Score, Score, Score]
     missing: tuple[tuple[str, str], ...] = ()
     extra: tuple[tuple[str, str], ...] = ()
+    numeric: tuple[Score, Score] = (Score(), Score())
+    numeric_missing: tuple[tuple[str, str], ...] = ()
+    numeric_extra: tuple[tuple[str, str], ...] = ()
 
     def score(self, category: str | None = None) -> Score:
-        """Return the score of one category, or the pooled score of all four for ``None``."""
+        """Return the score of one category, or the pooled score of all six for ``None``."""
         if category is None:
             total = Score()
-            for s in self.scores:
+            for s in (*self.scores, *self.numeric):
                 total = total + s
             return total
-        return self.scores[_category_index(category)]
+        index = _category_index(category)
+        return self.scores[index] if index < len(CATEGORIES) else self.numeric[index - 4]
 
 
 @dataclass(frozen=True, slots=True)
@@ -136,7 +166,7 @@ class EvaluationReport:
             "recall": self.recall,
             "categories": {
                 c: {"precision": self.macro_precision(c), "recall": self.macro_recall(c)}
-                for c in CATEGORIES
+                for c in ALL_CATEGORIES
             },
             "operators": [_operator_json(op) for op in self.operators],
             "extra_operators": list(self.extra_operators),
@@ -152,10 +182,10 @@ def _operator_json(op: OperatorScore) -> dict[str, Any]:
         "recall": overall.recall,
         "categories": {
             c: {"tp": s.tp, "fp": s.fp, "fn": s.fn, "precision": s.precision, "recall": s.recall}
-            for c, s in zip(CATEGORIES, op.scores, strict=True)
+            for c, s in zip(ALL_CATEGORIES, (*op.scores, *op.numeric), strict=True)
         },
-        "missing": [list(x) for x in op.missing],
-        "extra": [list(x) for x in op.extra],
+        "missing": [list(x) for x in (*op.missing, *op.numeric_missing)],
+        "extra": [list(x) for x in (*op.extra, *op.numeric_extra)],
     }
 
 
@@ -166,9 +196,9 @@ def _mean(values: Iterable[float]) -> float:
 
 def _category_index(category: str) -> int:
     try:
-        return CATEGORIES.index(category)
+        return ALL_CATEGORIES.index(category)
     except ValueError:
-        raise ValueError(f"unknown category {category!r}: use one of {CATEGORIES}") from None
+        raise ValueError(f"unknown category {category!r}: use one of {ALL_CATEGORIES}") from None
 
 
 # ---- literals of an operator
@@ -176,9 +206,12 @@ def _category_index(category: str) -> int:
 
 @dataclass(frozen=True, slots=True)
 class _Lifted:
-    """The four literal sets of one operator, variables renamed to the reference's names."""
+    """The six sets of one operator (:data:`ALL_CATEGORIES`), variables renamed to the reference's.
 
-    sets: tuple[frozenset[str], frozenset[str], frozenset[str], frozenset[str]]
+    Classical sets hold literal strings, numeric sets the text of canonical forms.
+    """
+
+    sets: tuple[frozenset[str], ...]
 
 
 def _operator_name(name: str) -> str:
@@ -215,52 +248,176 @@ def _is_numeric(formula: Any) -> bool:
     return type(formula).__module__ == "pddl.logic.functions"
 
 
-def _literals(formula: Any, rename: Mapping[str, str], what: str) -> tuple[set[str], set[str]]:
-    """Split a conjunction into positive and negative literal strings; skip numeric parts."""
+def _literals(
+    formula: Any, rename: Mapping[str, str], what: str, effect: bool
+) -> tuple[set[str], set[str], set[str]]:
+    """Split a conjunction into positive literals, negative literals and numeric canonical forms."""
     pos: set[str] = set()
     neg: set[str] = set()
+    num: set[str] = set()
     for lit in _conjuncts(formula):
         if isinstance(lit, Predicate | EqualTo):
             pos.add(_atom_text(lit, rename))
         elif isinstance(lit, Not) and isinstance(lit.argument, Predicate | EqualTo):
             neg.add(_atom_text(lit.argument, rename))
         elif _is_numeric(lit) or (isinstance(lit, Not) and _is_numeric(lit.argument)):
-            continue
+            text = _effect_text(lit, rename, what) if effect else _condition_text(lit, rename, what)
+            if text is not None:
+                num.add(text)
         else:
             raise InputError(f"{what}: {type(lit).__name__} is not a conjunction of literals")
-    return pos, neg
+    return pos, neg, num
 
 
 def _lift(action: pddl.core.Action, names: list[str], which: str) -> _Lifted:
-    """Return the literal sets of ``action`` with parameter ``i`` renamed to ``names[i]``."""
+    """Return the six sets of ``action`` with parameter ``i`` renamed to ``names[i]``."""
     rename = {}
     for i, var in enumerate(action.parameters):
         rename[str(var.name).lower()] = names[i] if i < len(names) else f"?#{i + 1}"
     what = f"{which}, action {action.name}"
-    pre_pos, pre_neg = _literals(action.precondition, rename, f"{what}, precondition")
-    add, delete = _literals(action.effect, rename, f"{what}, effect")
-    return _Lifted((frozenset(pre_pos), frozenset(pre_neg), frozenset(add), frozenset(delete)))
+    pre_pos, pre_neg, pre_num = _literals(
+        action.precondition, rename, f"{what}, precondition", False
+    )
+    add, delete, eff_num = _literals(action.effect, rename, f"{what}, effect", True)
+    return _Lifted(tuple(map(frozenset, (pre_pos, pre_neg, add, delete, pre_num, eff_num))))
 
 
 def _compare(true_op: pddl.core.Action, learned: pddl.core.Action | None) -> OperatorScore:
     names = ["?" + str(v.name).lower() for v in true_op.parameters]
     ref = _lift(true_op, names, "true domain")
     empty: frozenset[str] = frozenset()
-    got = _lift(learned, names, "learned domain") if learned is not None else _Lifted((empty,) * 4)
+    got = _lift(learned, names, "learned domain") if learned is not None else _Lifted((empty,) * 6)
     scores = []
     missing: list[tuple[str, str]] = []
     extra: list[tuple[str, str]] = []
-    for category, gt, pred in zip(CATEGORIES, ref.sets, got.sets, strict=True):
+    for category, gt, pred in zip(ALL_CATEGORIES, ref.sets, got.sets, strict=True):
         scores.append(Score(len(gt & pred), len(pred - gt), len(gt - pred)))
         missing += [(category, lit) for lit in sorted(gt - pred)]
         extra += [(category, lit) for lit in sorted(pred - gt)]
+    numeric = set(NUMERIC_CATEGORIES)
     return OperatorScore(
         name=str(true_op.name),
         learned=None if learned is None else str(learned.name),
         scores=(scores[0], scores[1], scores[2], scores[3]),
-        missing=tuple(missing),
-        extra=tuple(extra),
+        missing=tuple(x for x in missing if x[0] not in numeric),
+        extra=tuple(x for x in extra if x[0] not in numeric),
+        numeric=(scores[4], scores[5]),
+        numeric_missing=tuple(x for x in missing if x[0] in numeric),
+        numeric_extra=tuple(x for x in extra if x[0] in numeric),
     )
+
+
+# ---- numeric canonical forms
+
+_FLIP = {">=": "<=", ">": "<"}
+_NEGATED = {">=": "<", ">": "<=", "<=": ">", "<": ">="}
+_COMPARISONS = {
+    fn.GreaterEqualThan: ">=",
+    fn.GreaterThan: ">",
+    fn.LesserEqualThan: "<=",
+    fn.LesserThan: "<",
+    fn.EqualTo: "=",
+}
+_EFFECTS = (fn.Increase, fn.Decrease, fn.Assign, fn.ScaleUp, fn.ScaleDown)
+_NOT_SCORED = Atom("total-cost")
+
+
+def _times(a: Expr, b: Expr) -> Expr:
+    return Expr.of((ma + mb, ca * cb) for ma, ca in a.terms for mb, cb in b.terms)
+
+
+def _number(value: Any) -> Fraction:
+    return Fraction(str(value))  # exact for decimals written in the file (0.1 is 1/10)
+
+
+def _fluent(f: fn.NumericFunction, rename: Mapping[str, str]) -> Atom:
+    return Atom(str(f.name).lower(), tuple(_term(t, rename) for t in f.terms))
+
+
+def _expr(e: Any, rename: Mapping[str, str], what: str) -> Expr:
+    """Return the canonical sum of monomials of a pddl numeric expression."""
+    if isinstance(e, fn.NumericValue):
+        return Expr.constant(_number(e.value))
+    if isinstance(e, fn.NumericFunction):
+        return Expr.of([((_fluent(e, rename),), 1)])
+    if isinstance(e, fn.UnaryMinus):
+        return -_expr(e.operand, rename, what)
+    if not isinstance(e, fn.Plus | fn.Minus | fn.Times | fn.Divide):
+        raise InputError(f"{what}: cannot read the numeric expression {e}")
+    parts = [_expr(x, rename, what) for x in e.operands]
+    if isinstance(e, fn.Plus):
+        return Expr.of(t for p in parts for t in p.terms)
+    if isinstance(e, fn.Minus):
+        return (
+            -parts[0]
+            if len(parts) == 1
+            else parts[0] + Expr.of(t for p in parts[1:] for t in (-p).terms)
+        )
+    if isinstance(e, fn.Times):
+        product = Expr.constant(1)
+        for p in parts:
+            product = _times(product, p)
+        return product
+    result = parts[0]
+    for p in parts[1:]:
+        if len(p.terms) != 1 or p.terms[0][0] != ():
+            raise InputError(f"{what}: division by a non-constant expression in {e} is not scored")
+        result = result.scaled(1 / p.terms[0][1])
+    return result
+
+
+def _condition_text(lit: Any, rename: Mapping[str, str], what: str) -> str:
+    """Return the canonical form of a numeric comparison, e.g. ``(fuel ?a) - (cap ?a) < 0``."""
+    negated = isinstance(lit, Not)
+    comparison = lit.argument if negated else lit
+    op = _COMPARISONS.get(type(comparison))
+    if op is None or (negated and op == "="):
+        raise InputError(f"{what}: {lit} is not a numeric comparison cdi can score")
+    op = _NEGATED[op] if negated else op
+    left, right = (_expr(x, rename, what) for x in comparison.operands)
+    expr = left + -right
+    if op in _FLIP:
+        op, expr = _FLIP[op], -expr
+    lead = next((c for m, c in expr.terms if m), None) or next((c for _, c in expr.terms), None)
+    if lead is not None:
+        expr = expr.scaled(1 / (lead if op == "=" else abs(lead)))
+    return f"{_expr_text(expr)} {op} 0"
+
+
+def _effect_text(lit: Any, rename: Mapping[str, str], what: str) -> str | None:
+    """Return ``fluent := new value``, or ``None`` for a ``total-cost`` effect."""
+    if not isinstance(lit, _EFFECTS):
+        raise InputError(f"{what}: {lit} is not a numeric effect cdi can score")
+    target, value = lit.operands
+    fluent = _fluent(target, rename)
+    if fluent == _NOT_SCORED:
+        return None
+    old = Expr.of([((fluent,), 1)])
+    e = _expr(value, rename, what)
+    if isinstance(lit, fn.Increase):
+        new = old + e
+    elif isinstance(lit, fn.Decrease):
+        new = old + -e
+    elif isinstance(lit, fn.ScaleUp):
+        new = _times(old, e)
+    elif isinstance(lit, fn.ScaleDown):
+        new = _expr(fn.Divide(target, value), rename, what)
+    else:
+        new = e
+    return f"{fluent} := {_expr_text(new)}"
+
+
+def _expr_text(expr: Expr) -> str:
+    """Print a canonical expression: monomials in order, the constant last."""
+    terms = [t for t in expr.terms if t[0]] + [t for t in expr.terms if not t[0]]
+    out = ""
+    for i, (mono, coef) in enumerate(terms):
+        sign = "-" if coef < 0 else "+"
+        size = abs(coef)
+        body = "*".join(map(str, mono))
+        text = str(size) if not mono else body if size == 1 else f"{size}*{body}"
+        out += (("-" if sign == "-" else "") if i == 0 else f" {sign} ") + text
+    return out or "0"
 
 
 def evaluate(learned: pddl.core.Domain, true: pddl.core.Domain) -> EvaluationReport:
@@ -294,6 +451,39 @@ def _by_name(actions: Iterable[pddl.core.Action], which: str) -> dict[str, pddl.
 
 
 _NO_PRECONDITION = re.compile(r"(:parameters\s*\([^()]*\))(\s*:effect)", re.IGNORECASE)
+_TYPES = re.compile(r"\(\s*:types\b([^()]*)\)", re.IGNORECASE)
+_OBJECT_TAG = re.compile(r"-\s*object\b", re.IGNORECASE)
+_ROOT = "cdi-object-root"
+_NEGATIVE_NUMBER = re.compile(r"(?<=[\s(])-(\d+(?:\.\d+)?)(?=[\s)])")
+
+
+def _object_as_root(text: str) -> str:
+    """Rename the root type ``object`` so that the pddl package accepts ``?x - object``.
+
+    pddl 0.5 rejects a term typed ``object`` ("types ['object'] ... are not in available types").
+    The root is renamed to a declared type that every parentless type extends; names of types are
+    not scored, so the comparison is unchanged. Domains with ``either`` types are left alone.
+    """
+    found = _TYPES.search(text)
+    if found is None or not _OBJECT_TAG.search(text[found.end() :]):
+        return text
+    groups: list[str] = []
+    names: list[str] = []
+    tokens = found.group(1).split()
+    i = 0
+    while i < len(tokens):
+        if tokens[i] == "-" and i + 1 < len(tokens):
+            parent = _ROOT if tokens[i + 1].lower() == "object" else tokens[i + 1]
+            groups.append(" ".join([*names, "-", parent]))
+            names, i = [], i + 2
+        else:
+            names.append(tokens[i])
+            i += 1
+    if names:
+        groups.append(" ".join([*names, "-", _ROOT]))
+    types = "(:types " + " ".join([*groups, _ROOT]) + ")"
+    rest = _OBJECT_TAG.sub("- " + _ROOT, text[found.end() :])
+    return text[: found.start()] + types + rest
 
 
 @contextmanager
@@ -330,13 +520,16 @@ def parse_pddl_domain(text: str, path: str = "<string>") -> pddl.core.Domain:
     """Parse PDDL domain text with the :mod:`pddl` package.
 
     An ``:action`` without ``:precondition`` (which crashes the package) is read as one with an
-    empty precondition, and the package's ``sys.tracebacklimit = 0`` after a failed parse is
-    undone.
+    empty precondition, terms typed ``- object`` (which the package rejects) are read with the
+    root type renamed (:func:`_object_as_root`), a negative number ``-6`` (which its grammar
+    lacks; N-SAM writes them) is read as ``(- 6)``, and the package's ``sys.tracebacklimit = 0``
+    after a failed parse is undone.
 
     :param path: the file name to put in errors.
     :raises InputError: not a valid PDDL domain (with line and column when the parser gives them).
     """
     text = _NO_PRECONDITION.sub(r"\1 :precondition (and)\2", text)
+    text = _object_as_root(_NEGATIVE_NUMBER.sub(r"(- \1)", text))
     from pddl.parser.domain import DomainParser
 
     with _tracebacklimit_kept():

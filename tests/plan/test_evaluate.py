@@ -127,16 +127,145 @@ def test_equality_is_symmetric_constants_and_case_are_normalised() -> None:
     assert report.operators[0].score("neg_pre") == Score(tp=1)
 
 
-def test_numeric_parts_are_not_scored() -> None:
+def test_numeric_parts_are_scored_apart_from_the_classical_categories() -> None:
     tank = (FIXTURES / "walk" / "tank.pddl").read_text()
     other = tank.replace("(increase (level ?t) 0.5)", "(increase (level ?t) 7)").replace(
         "(< (level ?t) 2)", "(< (level ?t) 9)"
     )
     assert other != tank
     report = _eval_text(other, tank)
-    assert report.precision == report.recall == 1.0
+    for category in CATEGORIES:
+        assert report.macro_precision(category) == report.macro_recall(category) == 1.0
     fill = next(op for op in report.operators if op.name == "fill")
     assert fill.score("pos_pre") == Score(tp=1)
+    assert fill.score("num_pre") == Score(fp=1, fn=1)
+    assert fill.score("num_eff") == Score(fp=1, fn=1)
+    assert fill.numeric_missing == (
+        ("num_pre", "(level ?t) - 2 < 0"),
+        ("num_eff", "(level ?t) := (level ?t) + 1/2"),
+    )
+    assert fill.score() == Score(tp=1, fp=2, fn=2)  # pooled over all six categories
+    # total-cost effects (action costs) are not scored
+    assert next(op for op in report.operators if op.name == "Open-Valve").score() == Score(tp=2)
+
+
+# ---- numeric canonical forms
+
+_NUM_FUNCTIONS = "(:functions (fuel ?a) (dist ?a ?b) (burn ?a) (cap ?a) (total-cost))"
+
+
+def _num_op(pre: str, eff: str = "(p ?x)", params: str = "?x ?y") -> str:
+    return f"""(define (domain t) (:requirements :strips :numeric-fluents :action-costs)
+      (:predicates (p ?x)) {_NUM_FUNCTIONS}
+      (:action a :parameters ({params}) :precondition (and {pre}) :effect (and {eff})))"""
+
+
+def _num_scores(learned: tuple[str, str], true: tuple[str, str]) -> tuple[Score, Score]:
+    return _eval_text(_num_op(*learned), _num_op(*true)).operators[0].numeric
+
+
+@pytest.mark.parametrize(
+    ("learned", "true"),
+    [
+        # sides swapped, factors of a product reordered
+        ("(<= (* (burn ?x) (dist ?x ?y)) (fuel ?x))", "(>= (fuel ?x) (* (dist ?x ?y) (burn ?x)))"),
+        # a positive factor, terms moved across
+        ("(<= (* 2 (fuel ?x)) (+ (* 2 (cap ?x)) 4))", "(<= (- (fuel ?x) (cap ?x)) 2)"),
+        ("(not (>= (fuel ?x) (cap ?x)))", "(< (fuel ?x) (cap ?x))"),
+        ("(> (cap ?x) (fuel ?x))", "(< (fuel ?x) (cap ?x))"),
+        ("(= (* -3 (fuel ?x)) -6)", "(= (fuel ?x) 2)"),
+        ("(<= (/ (fuel ?x) 4) 0.25)", "(<= (fuel ?x) 1)"),
+        ("(<= (- (fuel ?x)) (- 3))", "(>= (fuel ?x) 3)"),
+        # N-SAM's style: normalised coefficients written with 4 decimals
+        (
+            "(<= (+ (* (fuel ?x) 0.7071) (* (cap ?x) -0.7071)) -0.7071)",
+            "(<= (+ (fuel ?x) 1) (cap ?x))",
+        ),
+    ],
+)
+def test_equivalent_numeric_preconditions_match(learned: str, true: str) -> None:
+    assert _num_scores((learned, "(p ?x)"), (true, "(p ?x)"))[0] == Score(tp=1)
+
+
+@pytest.mark.parametrize(
+    ("learned", "true"),
+    [
+        (
+            "(decrease (fuel ?x) (* (dist ?x ?y) (burn ?x)))",
+            "(increase (fuel ?x) (* -1 (dist ?x ?y) (burn ?x)))",
+        ),
+        ("(decrease (fuel ?x) 2)", "(assign (fuel ?x) (- (fuel ?x) 2))"),
+        ("(increase (fuel ?x) (- (cap ?x) (fuel ?x)))", "(assign (fuel ?x) (cap ?x))"),
+        ("(scale-up (fuel ?x) 2)", "(increase (fuel ?x) (fuel ?x))"),
+        ("(scale-down (fuel ?x) 4)", "(assign (fuel ?x) (* 0.25 (fuel ?x)))"),
+    ],
+)
+def test_equivalent_numeric_effects_match(learned: str, true: str) -> None:
+    assert _num_scores(("", learned), ("", true))[1] == Score(tp=1)
+
+
+@pytest.mark.parametrize(
+    ("learned", "true"),
+    [
+        ("(>= (fuel ?x) (cap ?x))", "(> (fuel ?x) (cap ?x))"),  # strictness matters
+        ("(>= (fuel ?x) (cap ?x))", "(<= (fuel ?x) (cap ?x))"),  # so does the direction
+        ("(>= (fuel ?y) (cap ?x))", "(>= (fuel ?x) (cap ?x))"),  # and the parameter
+        ("(<= (fuel ?x) 16)", "(<= (fuel ?x) (cap ?x))"),  # a copied bound is not the relation
+    ],
+)
+def test_different_numeric_preconditions_do_not_match(learned: str, true: str) -> None:
+    assert _num_scores((learned, "(p ?x)"), (true, "(p ?x)"))[0] == Score(fp=1, fn=1)
+
+
+def test_numeric_parameters_are_matched_by_position() -> None:
+    learned = _num_op(
+        "(>= (fuel ?u) (* (dist ?u ?v) (burn ?u)))",
+        "(decrease (fuel ?u) (* (dist ?u ?v) (burn ?u))) (increase (total-cost) 3)",
+        params="?u ?v",
+    )
+    true = _num_op(
+        "(>= (fuel ?x) (* (dist ?x ?y) (burn ?x))) (<= (fuel ?x) (cap ?x))",
+        "(decrease (fuel ?x) (* (dist ?x ?y) (burn ?x))) (increase (total-cost) 1)",
+    )
+    op = _eval_text(learned, true).operators[0]
+    assert op.numeric == (Score(tp=1, fn=1), Score(tp=1))
+    assert op.numeric_missing == (("num_pre", "-(cap ?x) + (fuel ?x) <= 0"),)
+    data = _eval_text(learned, true).to_json()
+    assert data["categories"]["num_pre"] == {"precision": 1.0, "recall": 0.5}
+    assert ["num_pre", "-(cap ?x) + (fuel ?x) <= 0"] in data["operators"][0]["missing"]
+
+
+def test_division_by_a_fluent_is_refused() -> None:
+    text = _num_op("(<= (/ (fuel ?x) (cap ?x)) 1)")
+    with pytest.raises(InputError, match="division by a non-constant"):
+        _eval_text(text, text)
+
+
+def test_terms_typed_object_are_read() -> None:
+    text = """(define (domain t) (:requirements :strips :typing :numeric-fluents)
+      (:types plane city - object) (:predicates (at ?x - object ?c - city))
+      (:functions (fuel ?p - plane))
+      (:action go :parameters (?p - plane ?c - city ?x - object)
+        :precondition (and (at ?p ?c) (at ?x ?c) (>= (fuel ?p) 1))
+        :effect (and (decrease (fuel ?p) 1))))"""
+    report = evaluate(parse_pddl_domain(text), parse_pddl_domain(text))
+    assert report.precision == report.recall == 1.0
+    assert report.operators[0].numeric == (Score(tp=1), Score(tp=1))
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.lists(st.integers(-5, 5), min_size=3, max_size=3),
+    st.integers(-9, 9),
+    st.integers(1, 7),
+)
+def test_scaled_and_swapped_conditions_match(coefs: list[int], const: int, k: int) -> None:
+    fluents = ("(fuel ?x)", "(cap ?x)", "(* (dist ?x ?y) (burn ?x))")
+    lhs = "(+ " + " ".join(f"(* {c} {f})" for c, f in zip(coefs, fluents, strict=True)) + ")"
+    scaled = "(+ " + " ".join(f"(* {c * k} {f})" for c, f in zip(coefs, fluents, strict=True))
+    true = f"(<= {lhs} {const})"
+    learned = f"(>= {const * k} {scaled}))"
+    assert _num_scores((learned, "(p ?x)"), (true, "(p ?x)"))[0] == Score(tp=1)
 
 
 def test_disjunctions_are_refused_with_the_right_file(tmp_path: Path) -> None:

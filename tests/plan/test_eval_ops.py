@@ -1,0 +1,168 @@
+"""cdi-eval-ops: syntactic scores (classical + numeric) and the solving ratio, table and JSON."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from cdi_plan.cli import eval_ops
+from cdi_plan.cli.eval_ops import STATUSES, main, problem_files, solving_counts
+from cdi_plan.evaluate import evaluate_files
+from cdi_plan.exceptions import InputError
+
+FIX = Path(__file__).parents[1] / "fixtures" / "eval_ops"
+TRUE = FIX / "true.pddl"
+PROBLEMS = FIX / "problems"
+
+
+def _fake_report(statuses: list[str]) -> object:
+    from cdi_plan.planning.solving import ProblemResult, SolveStatus, SolvingReport
+
+    results = tuple(
+        ProblemResult(f"p{i}.pddl", SolveStatus(s), message="" if s == "valid" else f"why {s}")
+        for i, s in enumerate(statuses)
+    )
+    return SolvingReport("fake", results)
+
+
+@pytest.fixture
+def fake_solver(monkeypatch: pytest.MonkeyPatch) -> list[tuple[str, ...]]:
+    """Replace the planner by a report with one problem of each status; record the calls."""
+    pytest.importorskip("unified_planning")
+    calls: list[tuple[str, ...]] = []
+
+    def solve(learned: str, true: str, problems: list[Path], planner: str, timeout: float):
+        calls.append((learned, true, *(p.name for p in problems), planner, str(timeout)))
+        return _fake_report(list(STATUSES))
+
+    monkeypatch.setattr(eval_ops, "_solve", solve)
+    return calls
+
+
+def _invoke(*args: str) -> object:
+    return CliRunner().invoke(main, list(args))
+
+
+def test_table_has_numeric_columns_and_solving_counts(fake_solver: list[tuple[str, ...]]) -> None:
+    learned = FIX / "learned-wrong.pddl"
+    res = _invoke(str(learned), str(TRUE), "--problems", str(PROBLEMS), "-v", "--timeout", "5")
+    assert res.exit_code == 0, res.output
+    lines = res.stdout.splitlines()
+    assert "num-pre P/R" in lines[0] and "num-eff P/R" in lines[0]
+    increment = next(line for line in lines if line.startswith("increment"))
+    assert increment.split()[1:3] == ["0.00", "0.00"]
+    assert "    + num-eff (value ?c) := (value ?c) + 2" in lines
+    assert "    - num-pre -(max_int) + (value ?c) + 1 <= 0" in lines
+    assert lines[-1] == (
+        "solving ratio 1/5 with fake (1 valid, 1 invalid, 1 unsolvable, 1 timeout, 1 error)"
+    )
+    # the domain file in the problems folder is skipped
+    assert fake_solver == [(str(learned), str(TRUE), "p1.pddl", "p2.pddl", "enhsp", "5.0")]
+
+
+def test_json_holds_both_parts(fake_solver: list[tuple[str, ...]]) -> None:
+    learned = FIX / "learned-equivalent.pddl"
+    res = _invoke(str(learned), str(TRUE), "--problems", str(PROBLEMS), "--json")
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.stdout)
+    assert data["syntactic"] == json.loads(json.dumps(evaluate_files(learned, TRUE).to_json()))
+    assert data["syntactic"]["precision"] == data["syntactic"]["recall"] == 1.0
+    assert data["syntactic"]["categories"]["num_eff"] == {"precision": 1.0, "recall": 1.0}
+    assert data["solving"]["counts"] == dict.fromkeys(STATUSES, 1)
+    assert data["solving"]["solving_ratio"] == 0.2
+    assert [r["status"] for r in data["solving"]["results"]] == list(STATUSES)
+
+
+def test_counts() -> None:
+    pytest.importorskip("unified_planning")
+    report = _fake_report(["valid", "valid", "timeout", "error"])
+    assert solving_counts(report) == {  # type: ignore[arg-type]
+        "valid": 2,
+        "invalid": 0,
+        "unsolvable": 0,
+        "timeout": 1,
+        "error": 1,
+    }
+
+
+def test_problem_files_skip_domains(tmp_path: Path) -> None:
+    assert [p.name for p in problem_files(str(PROBLEMS))] == ["p1.pddl", "p2.pddl"]
+    with pytest.raises(InputError, match="no problem files"):
+        problem_files(str(tmp_path))
+    with pytest.raises(InputError, match="no such folder"):
+        problem_files(str(tmp_path / "nope"))
+
+
+def _bad_cases(tmp_path: Path) -> list[tuple[list[str], str]]:
+    bad_domain = tmp_path / "bad.pddl"
+    bad_domain.write_text("(define (domain d)\n (:action a :parameters (?x) (:effect")
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    bad_problems = tmp_path / "badp"
+    bad_problems.mkdir()
+    (bad_problems / "p1.pddl").write_text("(define (problem p) (:domain counters)\n (:init (")
+    return [
+        (
+            [str(tmp_path / "nope.pddl"), str(TRUE), "--problems", str(PROBLEMS)],
+            r"^\S+nope\.pddl: no such file$",
+        ),
+        ([str(bad_domain), str(TRUE), "--problems", str(PROBLEMS)], r"^\S+bad\.pddl:2:\d+: "),
+        ([str(TRUE), str(bad_domain), "--problems", str(PROBLEMS)], r"^\S+bad\.pddl:2:\d+: "),
+        ([str(TRUE), str(TRUE), "--problems", str(empty)], r"^\S+empty: no problem files"),
+        ([str(TRUE), str(TRUE), "--problems", str(bad_problems)], r"^\S+badp/p1\.pddl:\d+"),
+    ]
+
+
+def test_bad_input_exits_2_with_one_line(tmp_path: Path) -> None:
+    pytest.importorskip("unified_planning")
+    for args, pattern in _bad_cases(tmp_path):
+        res = _invoke(*args)
+        assert res.exit_code == 2, (args, res.output)
+        assert res.stdout == "" and len(res.stderr.splitlines()) == 1, res.stderr
+        assert re.match(pattern, res.stderr.strip()), (pattern, res.stderr)
+
+
+def test_missing_option_is_a_usage_error() -> None:
+    res = _invoke(str(TRUE), str(TRUE))
+    assert res.exit_code == 2 and "--problems" in res.stderr
+
+
+# ---- real ENHSP runs
+
+
+def _enhsp() -> None:
+    pytest.importorskip("up_enhsp")
+    if shutil.which("java") is None:
+        pytest.skip("needs Java 17")
+
+
+@pytest.mark.java
+@pytest.mark.parametrize(
+    ("learned", "status"),
+    [
+        ("learned-equivalent.pddl", "valid"),
+        ("learned-wrong.pddl", "invalid"),
+        ("learned-stuck.pddl", "unsolvable"),
+        ("learned-nomax.pddl", "error"),
+    ],
+)
+def test_enhsp_statuses(learned: str, status: str) -> None:
+    _enhsp()
+    res = _invoke(str(FIX / learned), str(TRUE), "--problems", str(PROBLEMS), "--json")
+    assert res.exit_code == 0, res.output
+    solving = json.loads(res.stdout)["solving"]
+    assert solving["counts"][status] == 2, solving
+    assert solving["solving_ratio"] == (1.0 if status == "valid" else 0.0)
+
+
+@pytest.mark.java
+def test_true_domain_solves_its_problems_in_the_table() -> None:
+    _enhsp()
+    res = _invoke(str(TRUE), str(TRUE), "--problems", str(PROBLEMS), "--timeout", "30")
+    assert res.exit_code == 0, res.output
+    assert res.stdout.splitlines()[-1].startswith("solving ratio 2/2 with enhsp (2 valid,")
