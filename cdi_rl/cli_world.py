@@ -20,6 +20,7 @@ from cdi_rl.envs import (
     DetectorConfig,
     TabletopEnv,
     TransitionRecorder,
+    WorldConfig,
     base_plan,
     make_world,
     novelty_names,
@@ -150,9 +151,13 @@ def _run(
     fluents: bool,
     grid: str,
 ) -> bool:
-    detector = Detector(config=DetectorConfig(grid=_grid(grid)))
-    plan = oracle_plan(novelty) if oracle else base_plan()
     trail = _Trail(make_world(world, novelty))
+    # a world other than the tabletop brings its detector constants and scripted controllers
+    base = trail.unwrapped
+    world_config = getattr(base, "world_config", None) or WorldConfig()
+    controllers = base.controllers() if hasattr(base, "controllers") else None
+    detector = Detector(world=world_config, config=DetectorConfig(grid=_grid(grid)))
+    plan = oracle_plan(novelty, controllers) if oracle else base_plan(controllers)
     env: gym.Env[np.ndarray, np.ndarray] = trail
     recorder = None
     if record_path is not None:
@@ -169,11 +174,12 @@ def _run(
                               recorder=recorder if labelled else None)  # fmt: skip
             _print_episode(i, seed + i, result, detector(obs), fluents)
             successes += result.success
+        click.echo(f"success: {successes}/{episodes} episodes")
+        if render_path is not None:  # before close: a MuJoCo world renders from its live state
+            title = f"{world}: {novelty} ({kind} plan, seed {seed + episodes - 1})"
+            _render(trail, render_path, title)
     finally:
         env.close()
-    click.echo(f"success: {successes}/{episodes} episodes")
-    if render_path is not None:
-        _render(trail, render_path, f"{world}: {novelty} ({kind} plan, seed {seed + episodes - 1})")
     return successes == episodes
 
 
@@ -181,8 +187,11 @@ def _render(trail: _Trail, path: Path, title: str) -> None:
     from cdi_rl.envs.render import render_world
 
     base = trail.unwrapped
+    if hasattr(base, "save_picture"):
+        click.echo(f"picture: {base.save_picture(path, title)}")
+        return
     if not isinstance(base, TabletopEnv):
-        raise InputError("--render draws the tabletop world only")
+        raise InputError(f"--render cannot draw the world {type(base).__name__}")
     click.echo(f"picture: {render_world(base, path, trail.points, title)}")
 
 

@@ -33,6 +33,7 @@ from cdi_rl.envs.operators import BASE_OPERATORS, BASE_PLAN, Condition, GroundOp
 from cdi_rl.envs.oracles import base_plan, oracle_plan, register_oracle
 from cdi_rl.envs.recording import TransitionRecorder
 from cdi_rl.envs.registry import GYM_ID, make_tabletop, make_world, register_world, world_names
+from cdi_rl.envs.robosuite_world import ROBOSUITE_GYM_ID, make_robosuite  # no robosuite import
 from cdi_rl.envs.tabletop import TabletopEnv, WorldSnapshot
 
 __all__ = [
@@ -40,6 +41,7 @@ __all__ = [
     "BASE_PLAN",
     "GYM_ID",
     "OBS_DIM",
+    "ROBOSUITE_GYM_ID",
     "Condition",
     "ControllerConfig",
     "Controllers",
@@ -65,6 +67,7 @@ __all__ = [
     "execute",
     "field_slice",
     "get_novelty",
+    "make_robosuite",
     "make_tabletop",
     "make_world",
     "novelty_names",

@@ -1,0 +1,123 @@
+"""Scripted policies for the robosuite world: the tabletop controllers, adapted to a real arm.
+
+The tabletop's controllers assume motions land exactly on their targets. On the Panda under
+``OSC_POSITION`` an action sets the controller's goal, the arm lags it by a few steps and sags
+by millimetres under the can's weight, and the fingers need several steps to close. The
+differences, all still stateless and reading only the observation:
+
+- tolerances of a few millimetres instead of exact arrival (:class:`RobosuiteControllerConfig`);
+- ``pick`` keeps the gripper closing (it never re-opens to retry) and lifts once both finger
+  pads touch the can;
+- the drops lower the can to just above the rim before opening, so it falls a few centimetres
+  and stays upright;
+- ``reach_drop_around`` passes the pole on the robot's side (the far side is at the arm's reach).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cdi_rl.envs.controllers import CLOSE, OPEN, ControllerConfig, Controllers
+from cdi_rl.envs.layout import WorldConfig
+from cdi_rl.envs.observation import field_slice
+from cdi_rl.envs.robosuite_world import ROBOSUITE_WORLD
+
+__all__ = ["RobosuiteControllerConfig", "RobosuiteControllers"]
+
+
+def _default_config() -> ControllerConfig:
+    return ControllerConfig(
+        carry_height=0.15,
+        rim_clearance=0.08,
+        approach_height=0.08,
+        align_tolerance=0.006,
+        detour_clearance=0.06,
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class RobosuiteControllerConfig:
+    """Tolerances of the robosuite controllers (metres)."""
+
+    height_tolerance: float = 0.012
+    """Height error below which a rise counts as done before moving horizontally."""
+    release_clearance: float = 0.02
+    """Gap between the can's bottom and the rim (or plate) when the drops open the gripper."""
+    lower_tolerance: float = 0.01
+    """Height error below which the drops count the can as lowered."""
+
+
+def _vec(o: np.ndarray, name: str) -> tuple[float, ...]:
+    return tuple(float(v) for v in o[field_slice(name)])
+
+
+def _held(o: np.ndarray) -> bool:
+    return bool(o[field_slice("can_grasped").start] > 0.5)
+
+
+@dataclass(frozen=True, slots=True)
+class RobosuiteControllers(Controllers):
+    """The scripted policies for :class:`~cdi_rl.envs.robosuite_env.RobosuitePickPlaceEnv`."""
+
+    world: WorldConfig = field(default_factory=lambda: ROBOSUITE_WORLD)
+    config: ControllerConfig = field(default_factory=_default_config)
+    arm: RobosuiteControllerConfig = field(default_factory=RobosuiteControllerConfig)
+
+    def carry_to(
+        self, o: np.ndarray, xy: tuple[float, float], height: float, grip: float
+    ) -> np.ndarray:
+        """Rise to ``height`` if clearly below it, then go straight to ``xy`` at that height."""
+        gx, gy, gz = _vec(o, "gripper_pos")
+        far = math.hypot(xy[0] - gx, xy[1] - gy) > self.config.align_tolerance
+        if gz < height - self.arm.height_tolerance and far:
+            return self.toward(o, (gx, gy, height), grip)
+        return self.toward(o, (xy[0], xy[1], height), grip)
+
+    def pick(self, o: np.ndarray) -> np.ndarray:
+        """Close on the can without moving; once both pads touch it, lift to carrying height."""
+        gx, gy, _ = _vec(o, "gripper_pos")
+        if not _held(o):
+            return np.array([0.0, 0.0, 0.0, CLOSE], dtype=np.float32)
+        return self.toward(o, (gx, gy, self.config.carry_height), CLOSE)
+
+    def _lower_then_open(
+        self, o: np.ndarray, xy: tuple[float, float], surface: float
+    ) -> np.ndarray:
+        """Centre the held can over ``xy``, lower it to just above ``surface``, then open."""
+        if not _held(o):
+            return np.array([0.0, 0.0, 0.0, OPEN], dtype=np.float32)
+        gx, gy, gz = _vec(o, "gripper_pos")
+        rx, ry, rz = _vec(o, "can_rel")
+        tx, ty = xy[0] - rx, xy[1] - ry
+        below = -rz + 0.5 * self.world.can_height  # gripper height above the can's bottom
+        tz = surface + self.arm.release_clearance + below
+        if math.hypot(tx - gx, ty - gy) > self.config.align_tolerance:
+            return self.toward(o, (tx, ty, max(gz, tz)), CLOSE)
+        if gz > tz + self.arm.lower_tolerance:
+            return self.toward(o, (tx, ty, tz), CLOSE)
+        return np.array([0.0, 0.0, 0.0, OPEN], dtype=np.float32)
+
+    def _rim(self, o: np.ndarray) -> float:
+        return float(o[field_slice("drop_rim").start])
+
+    def drop(self, o: np.ndarray) -> np.ndarray:
+        """Centre the can over the drop bin, lower it to just above the rim, open."""
+        bx, by, _ = _vec(o, "drop_bin")
+        return self._lower_then_open(o, (bx, by), self._rim(o))
+
+    def drop_through_hole(self, o: np.ndarray) -> np.ndarray:
+        """Centre the can over the plate's hole, lower it to just above the plate, open."""
+        hx, hy, _ = _vec(o, "hole")
+        return self._lower_then_open(o, (hx, hy), self._rim(o) + 0.01)
+
+    def reach_drop_around(self, o: np.ndarray) -> np.ndarray:
+        """Carry the can past the pole on the robot's side (``+y``), then to the drop bin."""
+        px, py, pr = _vec(o, "pole")
+        gx, _, _ = _vec(o, "gripper_pos")
+        if o[field_slice("pole_present").start] < 0.5 or gx >= px:
+            return self.reach_drop(o)
+        gap = pr + self.world.can_radius + self.config.detour_clearance
+        return self.carry_to(o, (px, py + gap), self.config.carry_height, CLOSE)
