@@ -14,6 +14,7 @@ from cdi_plan.imaginary import ImaginaryConfig, ImaginaryDomain
 from cdi_plan.io.pddl_files import parse_domain_text, read_domain, read_problem
 from cdi_plan.learn import LearnerConfig, OperatorLearner
 from cdi_plan.model import Atom, State, Transition
+from cdi_plan.pddl_build import NameMap
 from cdi_plan.planning.planner import plan
 from cdi_plan.pruning import dominates, equivalent, prune
 from tests.plan.planning_strategies import operators
@@ -311,3 +312,51 @@ def test_a_failed_learned_operator_is_excluded_until_its_effects_happen() -> Non
     assert im.domain().operator(name).excluded == frozenset()
     with pytest.raises(LearningError, match="no operator 'fly'"):
         im.fail(a("fly", "lab"))
+
+
+def _explains(domain: Domain, t: Transition) -> Fraction | None:
+    """Return the lowest cost at which some grounding of ``domain`` turns ``t.state`` into
+    ``t.next_state``, or ``None``."""
+    import itertools
+
+    from tests.plan.random_strips import OBJECTS
+
+    best: Fraction | None = None
+    for o in domain.operators:
+        for args in itertools.product(OBJECTS, repeat=len(o.parameters)):
+            if o.applicable(t.state, args) and o.apply(t.state, args) == t.next_state:
+                cost = Fraction(1 if o.cost is None else o.cost)
+                best = cost if best is None or cost < best else best
+    return best
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(min_value=0, max_value=10_000))
+def test_pruning_keeps_every_explained_transition_at_no_higher_cost(seed: int) -> None:
+    import random
+
+    from tests.plan.random_strips import PREDICATES, random_operator, random_walk
+
+    walk = [replace(t, action=None) for t in random_walk(seed, steps=30)]
+    rng = random.Random(seed)  # the walk's hidden operators, known here at a fixed cost
+    hidden = [random_operator(rng, f"a{i}").with_cost(5) for i in range(3)]
+    known = Domain(
+        "walk",
+        predicates=tuple(Signature(p, ("object",) * k) for p, k in PREDICATES.items()),
+        operators=tuple(hidden),
+    )
+    full = ImaginaryDomain(known, ImaginaryConfig(prune=False))
+    pruned = ImaginaryDomain(known)
+    full.observe_all(walk)
+    pruned.observe_all(walk)
+    assert len(pruned.domain().operators) <= len(full.domain().operators)
+    names = NameMap()  # printed names are sanitised (?0 -> ?n0) and unique across kinds
+    parsed = parse_domain_text(pruned.to_text(names))
+    assert sorted(o.name for o in parsed.operators) == sorted(
+        names("action", o.name) for o in pruned.domain().operators
+    )
+    for t in walk:
+        before = _explains(full.domain(), t)
+        if before is not None:
+            after = _explains(pruned.domain(), t)
+            assert after is not None and after <= before
