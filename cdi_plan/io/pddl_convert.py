@@ -2,8 +2,10 @@
 
 Supported: ``:strips``, ``:typing``, ``:negative-preconditions``, ``:equality`` (only as the
 exclusion ``(not (= ?p obj))`` of a whole grounding), ``:action-costs`` (``(increase
-(total-cost) n)``), numeric function declarations and values, numeric goal comparisons of a
-fluent with a constant. Everything else raises :class:`UnsupportedFeature` naming the feature.
+(total-cost) n)``), ``:numeric-fluents`` (function declarations and values; polynomial action
+conditions and ``increase``/``decrease``/``assign`` effects, :mod:`cdi_plan.io.pddl_numeric`),
+numeric goal comparisons of a fluent with a constant. Everything else raises
+:class:`UnsupportedFeature` naming the feature.
 """
 
 from __future__ import annotations
@@ -30,7 +32,15 @@ from pddl.logic.functions import (
 from pddl.logic.predicates import EqualTo
 
 from cdi_plan.domain import OBJECT, Domain, Operator, Signature
+from cdi_plan.io.pddl_numeric import (
+    NumericReadError,
+    is_numeric_condition,
+    is_numeric_effect,
+    read_condition,
+    read_effect,
+)
 from cdi_plan.model import Atom, FluentMap, Number, State
+from cdi_plan.numeric import NumericCondition, NumericEffect
 from cdi_plan.problem import Comparator, Comparison, Goal, Metric, Problem
 
 __all__ = ["UnsupportedFeature", "convert_domain", "convert_problem"]
@@ -104,6 +114,8 @@ class _ActionReader:
         self.add: set[Atom] = set()
         self.delete: set[Atom] = set()
         self.cost: Number | None = None
+        self.numeric_pre: list[NumericCondition] = []
+        self.numeric_eff: list[NumericEffect] = []
 
     def operator(self) -> Operator:
         for cond in _conjuncts(self.action.precondition):
@@ -119,6 +131,8 @@ class _ActionReader:
             frozenset(self.delete - self.add),  # delete-then-add: an added atom stays true
             self.cost,
             frozenset(self.excluded),
+            numeric_precondition=tuple(sorted(self.numeric_pre, key=str)),
+            numeric_effect=tuple(sorted(self.numeric_eff, key=str)),
         )
 
     def condition(self, cond: Formula) -> None:
@@ -128,6 +142,8 @@ class _ActionReader:
             self.neg.add(_atom(cond.argument))
         elif isinstance(cond, Not) and isinstance(cond.argument, EqualTo | And):
             self.excluded.add(self.exclusion(cond.argument))
+        elif is_numeric_condition(cond):
+            self.numeric_pre.append(self.numeric(read_condition, cond))
         else:
             raise UnsupportedFeature(f"precondition {cond} ({_feature(cond)}) in {self.where}")
 
@@ -160,8 +176,16 @@ class _ActionReader:
             self.delete.add(_atom(eff.argument))
         elif self.is_cost(eff):
             self.cost = (self.cost or 0) + _number(eff.operands[1])
+        elif is_numeric_effect(eff) and eff.operands[0].name != TOTAL_COST:
+            self.numeric_eff.append(self.numeric(read_effect, eff))
         else:
             raise UnsupportedFeature(f"effect {eff} ({_feature(eff)}) in {self.where}")
+
+    def numeric(self, read: Any, item: Any) -> Any:
+        try:
+            return read(item, _term)
+        except NumericReadError as e:
+            raise UnsupportedFeature(f"{e} in {self.where}") from e
 
     @staticmethod
     def is_cost(eff: Any) -> bool:

@@ -4,6 +4,7 @@ import os
 import sys
 from collections.abc import Iterator
 from dataclasses import replace
+from fractions import Fraction
 from pathlib import Path
 
 import pytest
@@ -343,3 +344,53 @@ def test_printed_root_type_reads_back_as_object_but_a_real_entity_type_stays() -
     kept = ROOMS.replace("(:types room - place door)", "(:types room - place door entity)")
     kept = kept.replace("(open ?d - door)", "(open ?d - door) (seen ?x - entity)")
     assert ("entity", "object") in parse_domain_text(kept).types  # door is not under it
+
+
+NUMERIC = """(define (domain rover)
+  (:requirements :strips :typing :numeric-fluents)
+  (:types place)
+  (:predicates (at ?p - place) (link ?a - place ?b - place))
+  (:functions (charge) (dist ?a - place ?b - place) (trips))
+  (:action go
+    :parameters (?a - place ?b - place)
+    :precondition (and (at ?a) (link ?a ?b) (>= (charge) (* 2 (dist ?a ?b))) (not (< (trips) 0)))
+    :effect (and (at ?b) (not (at ?a)) (decrease (charge) (* 2 (dist ?a ?b)))
+                 (increase (trips) 1)))
+  (:action recharge
+    :parameters (?a - place)
+    :precondition (and (at ?a) (<= (- (charge) 1.5) 8))
+    :effect (assign (charge) (+ 10 (/ (trips) 2)))))
+"""
+
+
+def test_numeric_conditions_and_effects_are_read_exactly() -> None:
+    from cdi_plan.numeric import Expr, NumericCondition, NumericEffect
+
+    domain = parse_domain_text(NUMERIC)
+    go = domain.operator("go")
+    charge, trips = Atom("charge"), Atom("trips")
+    dist = Atom("dist", ("?a", "?b"))
+    assert set(go.numeric_precondition) == {
+        NumericCondition(Expr.of([((charge,), 1), ((dist,), -2)]), ">="),
+        NumericCondition(Expr.of([((trips,), 1)]), ">="),  # (not (< x 0)) is x >= 0
+    }
+    assert set(go.numeric_effect) == {
+        NumericEffect(charge, "increase", Expr.of([((dist,), -2)])),  # decrease: increase by -e
+        NumericEffect(trips, "increase", Expr.constant(1)),
+    }
+    recharge = domain.operator("recharge")
+    assert recharge.numeric_precondition == (
+        NumericCondition(Expr.of([((charge,), 1), ((), Fraction(-19, 2))]), "<="),
+    )
+    assert recharge.numeric_effect == (
+        NumericEffect(charge, "assign", Expr.of([((), 10), ((trips,), Fraction(1, 2))])),
+    )
+    assert parse_domain_text(domain_to_text(domain)) == domain
+
+
+def test_non_polynomial_numeric_expressions_are_named() -> None:
+    text = NUMERIC.replace("(/ (trips) 2)", "(/ 2 (trips))")
+    with pytest.raises(InputError, match="division by a non-constant"):
+        parse_domain_text(text, "n.pddl")
+    with pytest.raises(InputError, match="numeric disequality"):
+        parse_domain_text(NUMERIC.replace("(not (< (trips) 0))", "(not (= (trips) 0))"))

@@ -346,3 +346,29 @@ def test_jvm_options_reach_java_and_do_not_change_the_plan() -> None:
     assert fast.found and fast.steps == plan(domain, problem).steps
     bogus = plan(domain, problem, jvm_options=("-Xbogus",))
     assert bogus.status is PlanStatus.ERROR and "Java Virtual Machine" in bogus.message
+
+
+@pytest.mark.java
+def test_numeric_domain_plans_and_states_carry_exact_fluents() -> None:
+    from cdi_plan.io.pddl_files import parse_domain_text, parse_problem_text
+    from tests.plan.test_pddl_files import NUMERIC
+
+    domain = parse_domain_text(NUMERIC)
+    problem = parse_problem_text(
+        """(define (problem trip) (:domain rover)
+          (:objects a b c - place)
+          (:init (at a) (link a b) (link b c) (= (charge) 5) (= (trips) 0)
+                 (= (dist a b) 2) (= (dist b c) 2))
+          (:goal (and (at c) (>= (charge) 6))))""",
+        domain,
+    )
+    result = plan(domain, problem, engine="enhsp-opt")
+    assert result.found, result.message
+    assert result.steps == (
+        Atom("go", ("a", "b")),
+        Atom("recharge", ("b",)),
+        Atom("go", ("b", "c")),
+    )
+    charge = [s.value(Atom("charge")) for s in result.states]
+    assert charge == [1, Fraction(21, 2), Fraction(13, 2)]
+    assert result.states[-1].value(Atom("trips")) == 2
