@@ -157,3 +157,10 @@ def test_as_a_subprocess_no_traceback_ever() -> None:
         )
         assert proc.returncode == expected, proc.stderr
         assert "Traceback" not in proc.stderr
+
+
+@pytest.mark.java
+def test_engine_crash_exits_2_with_one_line() -> None:
+    code, out, err = run(DOMAIN, problem("open"), "--jvm-option=-Xbogus")
+    assert (code, out) == (2, "")
+    assert err.startswith("error: ENHSP ended without a plan") and err.count("\n") == 1
