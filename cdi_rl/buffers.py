@@ -1,0 +1,226 @@
+"""A replay buffer for SB3's off-policy algorithms that computes rewards at sample time.
+
+:class:`MachineReplayBuffer` is passed to SAC as ``replay_buffer_class`` (SAC itself is used
+unchanged). Next to SB3's arrays it stores, per transition, the machine state before and after
+the step, the label mask of the next symbolic state and whether the *environment* (not the
+machine) terminated, all read from the ``info`` of :class:`~cdi_rl.wrappers.RewardMachineWrapper`
+(and ``env_terminated`` from :class:`EnvTermination`, placed under it). For every sampled batch
+it then
+
+1. with CRM, draws for each transition a live machine state to replay it from and rewrites the
+   machine one-hot at the end of both observations;
+2. steps the machine on the stored label (``R_m``, ``u'``) and recomputes ``done``;
+3. computes the curiosity bonus with the *current* ICM on the env features (the observation
+   without the one-hot) and then updates the ICM on that batch;
+4. combines and shapes the rewards (:class:`~cdi_rl.sample_rewards.SampleRewards`).
+
+Time limits are handled as SB3 does: a transition cut by ``TimeLimit`` is stored with
+``TimeLimit.truncated`` and bootstraps, unless the relabelled machine state makes it terminal.
+Needs torch and stable-baselines3 (the ``rl`` extra).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+try:
+    import gymnasium as gym
+    import torch
+    from stable_baselines3.common.buffers import ReplayBuffer
+    from stable_baselines3.common.type_aliases import ReplayBufferSamples
+except ImportError as e:  # pragma: no cover - exercised only without the extra
+    raise ImportError(
+        "cdi_rl.buffers needs torch and stable-baselines3: pip install 'cdi[rl]'"
+    ) from e
+
+from cdi_rl.curiosity import Curiosity
+from cdi_rl.sample_rewards import SampleRewards
+
+__all__ = ["BatchStats", "EnvTermination", "MachineReplayBuffer"]
+
+
+class EnvTermination(gym.Wrapper[Any, Any, Any, Any]):
+    """Copy the environment's own ``terminated`` into ``info["env_terminated"]``.
+
+    Put it *under* the reward-machine wrapper, whose ``terminated`` also covers the machine.
+    """
+
+    def step(self, action: Any) -> tuple[Any, Any, bool, bool, dict[str, Any]]:
+        """Step and record the env's termination."""
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return obs, reward, terminated, truncated, {**info, "env_terminated": bool(terminated)}
+
+
+class BatchStats:
+    """Running sums over sampled batches, for logging (reset by :meth:`pop`)."""
+
+    def __init__(self) -> None:
+        self.totals: dict[str, float] = {}
+        self.batches = 0
+
+    def add(self, **values: float) -> None:
+        """Add one batch's means."""
+        self.batches += 1
+        for k, v in values.items():
+            self.totals[k] = self.totals.get(k, 0.0) + v
+
+    def pop(self) -> dict[str, float]:
+        """Return the means since the last call and reset."""
+        out = {k: v / max(self.batches, 1) for k, v in self.totals.items()}
+        self.totals, self.batches = {}, 0
+        return out
+
+
+class MachineReplayBuffer(ReplayBuffer):
+    """SB3 ``ReplayBuffer`` with labels, CRM, curiosity and shaping at sample time.
+
+    The first arguments are SB3's (SAC passes them); the rest come through
+    ``replay_buffer_kwargs``.
+
+    :param rewards: the machine and the reward configuration.
+    :param curiosity: the ICM, required unless ``rewards.config.combine == "extrinsic"``.
+    :param feature_dim: how many leading observation entries are the env's own features (the
+        rest is the machine one-hot, ``rm.n_states`` entries).
+    :param icm_updates: update the ICM on each sampled batch (``False``: frozen ICM).
+    """
+
+    def __init__(
+        self,
+        buffer_size: int,
+        observation_space: gym.spaces.Space[Any],
+        action_space: gym.spaces.Space[Any],
+        device: torch.device | str = "auto",
+        n_envs: int = 1,
+        optimize_memory_usage: bool = False,
+        handle_timeout_termination: bool = True,
+        *,
+        rewards: SampleRewards,
+        curiosity: Curiosity | None = None,
+        feature_dim: int,
+        icm_updates: bool = True,
+    ) -> None:
+        if optimize_memory_usage:
+            raise ValueError("MachineReplayBuffer does not support optimize_memory_usage")
+        super().__init__(
+            buffer_size,
+            observation_space,
+            action_space,
+            device,
+            n_envs=n_envs,
+            optimize_memory_usage=False,
+            handle_timeout_termination=handle_timeout_termination,
+        )
+        n_states = rewards.rm.n_states
+        if self.obs_shape != (feature_dim + n_states,):
+            raise ValueError(
+                f"observations of shape {self.obs_shape} are not {feature_dim} features "
+                f"plus a one-hot of {n_states} machine states"
+            )
+        if curiosity is None and rewards.config.combine != "extrinsic":
+            raise ValueError(f"combine = {rewards.config.combine!r} needs a Curiosity")
+        self.rewards_spec = rewards
+        self.curiosity = curiosity
+        self.feature_dim = feature_dim
+        self.icm_updates = icm_updates
+        self.stats = BatchStats()
+        shape = (self.buffer_size, self.n_envs)
+        self.machine_states = np.zeros(shape, dtype=np.int64)
+        self.next_machine_states = np.zeros(shape, dtype=np.int64)
+        self.label_masks = np.zeros(shape, dtype=np.int64)
+        self.env_terminated = np.zeros(shape, dtype=bool)
+
+    # -- storing ----------------------------------------------------------------------------
+
+    def add(
+        self,
+        obs: np.ndarray,
+        next_obs: np.ndarray,
+        action: np.ndarray,
+        reward: np.ndarray,
+        done: np.ndarray,
+        infos: list[dict[str, Any]],
+    ) -> None:
+        """Store a transition with its machine states, label mask and env termination."""
+        rm = self.rewards_spec.rm
+        pos = self.pos
+        for i, info in enumerate(infos):
+            if "rm_label_bits" not in info:
+                raise KeyError("infos lack 'rm_label_bits': wrap the env in RewardMachineWrapper")
+            self.machine_states[pos, i] = int(info["rm_state"])
+            self.next_machine_states[pos, i] = int(info["rm_next_state"])
+            self.label_masks[pos, i] = int(rm.masks(info["rm_label_bits"][None, :])[0])
+            terminal = int(info["rm_next_state"]) in rm.terminal
+            fallback = bool(done[i]) and not terminal and not info.get("TimeLimit.truncated")
+            self.env_terminated[pos, i] = bool(info.get("env_terminated", fallback))
+        super().add(obs, next_obs, action, reward, done, infos)
+
+    # -- sampling ---------------------------------------------------------------------------
+
+    def _get_samples(self, batch_inds: np.ndarray, env: Any = None) -> ReplayBufferSamples:
+        env_indices = np.random.randint(0, high=self.n_envs, size=(len(batch_inds),))
+        obs = self.observations[batch_inds, env_indices, :].copy()
+        next_obs = self.next_observations[batch_inds, env_indices, :].copy()
+        actions = self.actions[batch_inds, env_indices, :]
+        states = self.machine_states[batch_inds, env_indices]
+        masks = self.label_masks[batch_inds, env_indices]
+        env_done = self.env_terminated[batch_inds, env_indices]
+        spec = self.rewards_spec
+        states = spec.relabel(states)
+        next_states, machine = spec.step(states, masks)
+        self._write_one_hot(obs, states)
+        self._write_one_hot(next_obs, next_states)
+        dones = spec.dones(next_states, env_done)
+        intrinsic = self._curiosity(obs, actions, next_obs)
+        progress = spec.progress(states, next_states)
+        reward = spec.combine(machine, intrinsic, progress)
+        shaping = spec.shaping(obs, states, next_obs, next_states)
+        reward = reward + shaping
+        self.stats.add(
+            machine=float(machine.mean()),
+            intrinsic=float(intrinsic.mean()) if intrinsic is not None else 0.0,
+            shaping=float(shaping.mean()),
+            reward=float(reward.mean()),
+            progress=float(progress.mean()),
+        )
+        data = (
+            self._normalize_obs(obs, env),
+            actions,
+            self._normalize_obs(next_obs, env),
+            dones.astype(np.float32).reshape(-1, 1),
+            self._normalize_reward(reward.astype(np.float32).reshape(-1, 1), env),
+        )
+        return ReplayBufferSamples(*(self.to_torch(np.asarray(d)) for d in data))
+
+    def _write_one_hot(self, obs: np.ndarray, states: np.ndarray) -> None:
+        obs[:, self.feature_dim :] = 0.0
+        obs[np.arange(len(states)), self.feature_dim + states] = 1.0
+
+    def _curiosity(
+        self, obs: np.ndarray, actions: np.ndarray, next_obs: np.ndarray
+    ) -> np.ndarray | None:
+        if self.curiosity is None:
+            return None
+        dev = self.curiosity.device
+        s = torch.as_tensor(obs[:, : self.feature_dim], device=dev)
+        a = torch.as_tensor(actions, device=dev)
+        s2 = torch.as_tensor(next_obs[:, : self.feature_dim], device=dev)
+        if self.icm_updates:
+            bonus = self.curiosity.bonus_and_update(s, a, s2)
+        else:
+            bonus = self.curiosity.bonus(s, a, s2)
+        return np.asarray(bonus.cpu().numpy(), dtype=np.float64)
+
+    # -- checkpoints ------------------------------------------------------------------------
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle everything but the machine and the ICM (they are saved on their own)."""
+        state = self.__dict__.copy()
+        state["rewards_spec"] = None
+        state["curiosity"] = None
+        return state
+
+    def attach(self, rewards: SampleRewards, curiosity: Curiosity | None) -> None:
+        """Re-attach the machine and the ICM after unpickling."""
+        self.rewards_spec, self.curiosity = rewards, curiosity
