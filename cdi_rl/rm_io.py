@@ -12,14 +12,17 @@ The JSON form (``"format": "cdi-reward-machine/1"``) holds formulas as text in t
 from __future__ import annotations
 
 import json
+from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
 from cdi_plan.exceptions import InputError
+from cdi_plan.io.files import write_text_atomic
+from cdi_plan.model import Atom, FluentMap, State, parse_atom
 from cdi_rl.ltl import Compare, Prop, parse, to_str
 from cdi_rl.reward_machine import RewardMachine, RMEdge
 
-__all__ = ["FORMAT", "from_dict", "read_json", "to_dict", "to_dot", "write_json"]
+__all__ = ["FORMAT", "from_dict", "read_json", "read_plan_json", "to_dict", "to_dot", "write_json"]
 
 FORMAT = "cdi-reward-machine/1"
 """The value of the ``format`` key of a machine's JSON file."""
@@ -69,8 +72,45 @@ def from_dict(data: Any, path: str | None = None) -> RewardMachine:
 
 
 def write_json(path: str | Path, rm: RewardMachine) -> None:
-    """Write ``rm`` to ``path`` as JSON."""
-    Path(path).write_text(json.dumps(to_dict(rm), indent=2) + "\n", encoding="utf-8")
+    """Write ``rm`` to ``path`` as JSON (atomically)."""
+    write_text_atomic(path, json.dumps(to_dict(rm), indent=2) + "\n")
+
+
+def read_plan_json(path: str | Path) -> tuple[list[State], list[Atom]]:
+    """Read the states and actions of a plan written by ``cdi-plan --json``.
+
+    :return: the initial state and the state after each step; the step actions.
+    :raises InputError: the file is not such a plan.
+    """
+    name = str(path)
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+        if data.get("status") != "found":
+            raise InputError(f"the plan's status is {data.get('status')!r}, not 'found'", name)
+        states = [_plan_state(data["initial_state"])]
+        actions = []
+        for step in data["steps"]:
+            actions.append(parse_atom(step["action"]))
+            states.append(_plan_state(step["state"]))
+    except OSError as e:
+        raise InputError(f"cannot read the file: {e.strerror}", name) from None
+    except json.JSONDecodeError as e:
+        raise InputError(f"not valid JSON: {e.msg}", name, e.lineno, e.colno) from None
+    except (KeyError, TypeError, AttributeError, ValueError, ZeroDivisionError) as e:
+        raise InputError(f"not a plan written by 'cdi-plan --json' ({e!r})", name) from None
+    return states, actions
+
+
+def _plan_state(data: dict[str, Any]) -> State:
+    fluents = {parse_atom(k): _number(v) for k, v in data.get("fluents", {}).items()}
+    return State(frozenset(parse_atom(a) for a in data["facts"]), FluentMap(fluents))
+
+
+def _number(value: object) -> int | Fraction:
+    if isinstance(value, bool) or not isinstance(value, int | float | str):
+        raise ValueError(f"not a number: {value!r}")
+    frac = Fraction(value)
+    return frac.numerator if frac.denominator == 1 else frac
 
 
 def read_json(path: str | Path) -> RewardMachine:
