@@ -126,7 +126,11 @@ def test_whole_grounding_exclusion_is_read() -> None:
         ("(not (open ?d))", "(or (open ?d) (at ?b))", "Or"),
         ("(not (at ?a))", "(when (open ?d) (not (at ?a)))", "When"),
         ("(:functions (total-cost))", "(:functions (total-cost) (fuel))", None),
-        ("(increase (total-cost) 2.5)", "(increase (total-cost) 2.5) (increase (fuel) 1)", None),
+        (
+            "(increase (total-cost) 2.5)",
+            "(increase (total-cost) 2.5) (scale-up (total-cost) 2)",
+            "ScaleUp",
+        ),
         ("(?d - door ?a - room ?b - room)", "(?d - (either door room) ?a - room ?b - room)", None),
     ],
 )
