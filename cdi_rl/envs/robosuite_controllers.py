@@ -30,7 +30,7 @@ __all__ = ["RobosuiteControllerConfig", "RobosuiteControllers"]
 
 def _default_config() -> ControllerConfig:
     return ControllerConfig(
-        carry_height=0.15,
+        carry_height=0.17,
         rim_clearance=0.08,
         approach_height=0.08,
         align_tolerance=0.006,
@@ -48,6 +48,8 @@ class RobosuiteControllerConfig:
     """Gap between the can's bottom and the rim (or plate) when the drops open the gripper."""
     lower_tolerance: float = 0.01
     """Height error below which the drops count the can as lowered."""
+    corner_cut: float = 0.04
+    """``reach_drop_around`` heads for the bin once this close (along x) to the pole's line."""
 
 
 def _vec(o: np.ndarray, name: str) -> tuple[float, ...]:
@@ -117,7 +119,7 @@ class RobosuiteControllers(Controllers):
         """Carry the can past the pole on the robot's side (``+y``), then to the drop bin."""
         px, py, pr = _vec(o, "pole")
         gx, _, _ = _vec(o, "gripper_pos")
-        if o[field_slice("pole_present").start] < 0.5 or gx >= px:
+        if o[field_slice("pole_present").start] < 0.5 or gx >= px - self.arm.corner_cut:
             return self.reach_drop(o)
         gap = pr + self.world.can_radius + self.config.detour_clearance
         return self.carry_to(o, (px, py + gap), self.config.carry_height, CLOSE)

@@ -13,7 +13,7 @@ import contextlib
 import logging
 import math
 import os
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -147,7 +147,7 @@ class RobosuitePickPlaceEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def __init__(
         self,
-        novelty: str | Novelty | list[str | Novelty] = "base",
+        novelty: str | Novelty | Sequence[str | Novelty] = "base",
         config: RobosuiteConfig | None = None,
         render_mode: str | None = None,
     ) -> None:

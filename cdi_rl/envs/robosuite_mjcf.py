@@ -24,6 +24,7 @@ from cdi_rl.envs.robosuite_world import (
     PLATE_THICKNESS,
     POLE_HEIGHT,
     ROBOSUITE_WORLD,
+    WALL_HEIGHT,
     RobosuiteLayout,
     to_task,
     to_world,
@@ -37,6 +38,8 @@ BIN2 = (0.1, 0.28, 0.8)
 DOOR_BOTTOM = 0.085
 """The door leaf starts just above the bins' rims (task z 0.08), which it swings over."""
 DOOR_GAP = 0.004
+DOOR_WIDTH = 0.22
+"""Width of the doorway (the leaf is 2 * DOOR_GAP narrower)."""
 """Clearance between the leaf and the wall's pieces."""
 _GREY, _DOOR, _POLE = "0.55 0.55 0.6 1", "0.55 0.35 0.2 1", "0.2 0.2 0.25 1"
 
@@ -55,13 +58,22 @@ def _box(parent: ET.Element, name: str, size: str, rgba: str, **attrs: str) -> N
     _sub(parent, "geom", name=name, type="box", size=size, rgba=rgba, group="1", **attrs)
 
 
+def _box_body(world: ET.Element, name: str, size: str, rgba: str) -> None:
+    """Add a static body holding one box geom ``name`` at its origin, declared at ``size``.
+
+    Episode-sized boxes move their *body* (``body_pos``) and shrink their geom: MuJoCo's
+    per-body bounding volume hierarchy is built at compile time, so moving a geom inside its
+    body would take it out of that hierarchy and out of collision checking.
+    """
+    _box(_sub(world, "body", name=f"{name}_body"), name, size, rgba)
+
+
 def add_novelties(task: Any, novelties: Sequence[str], bin2_pos: Sequence[float]) -> None:
     """Append the MJCF of ``novelties`` to robosuite's ``ManipulationTask`` ``task``."""
     world: ET.Element = task.worldbody
     if "hole" in novelties:
-        plate = _sub(world, "body", name="cdi_plate")
         for i in range(4):
-            _box(plate, f"cdi_plate{i}", f"0.13 0.13 {PLATE_THICKNESS / 2}", _GREY)
+            _box_body(world, f"cdi_plate{i}", f"0.13 0.13 {PLATE_THICKNESS / 2}", _GREY)
     if "elevated" in novelties:
         top = bin2_pos[2] - 0.02
         _box(world, "cdi_pedestal", f"0.21 0.26 {(top - 0.5) / 2}", _GREY,
@@ -78,17 +90,20 @@ def add_novelties(task: Any, novelties: Sequence[str], bin2_pos: Sequence[float]
 
 
 def _add_door(task: Any, world: ET.Element) -> None:
-    wall = _sub(world, "body", name="cdi_wall")
     for i in range(2):
-        _box(wall, f"cdi_wall{i}", "0.5 0.01 0.2", _GREY)
+        _box_body(world, f"cdi_wall{i}", "0.5 0.01 0.2", _GREY)
     door = _sub(world, "body", name="cdi_door")
     _sub(door, "joint", name="cdi_door_hinge", type="hinge", axis="0 0 -1", limited="true",
          range="0 1.5708", damping="0.5", armature="0.005")  # fmt: skip
-    _sub(door, "inertial", pos="-0.11 0 0.16", mass="0.3", diaginertia="0.0015 0.0015 0.0005")
-    _box(door, "cdi_door_leaf", "0.13 0.004 0.1", _DOOR)
+    half_z = 0.5 * (WALL_HEIGHT - DOOR_BOTTOM)
+    half_w = 0.5 * DOOR_WIDTH - DOOR_GAP
+    leaf = f"{-0.5 * DOOR_WIDTH} 0 {DOOR_BOTTOM + half_z}"  # from the hinge along task +y
+    _sub(door, "inertial", pos=leaf, mass="0.3", diaginertia="0.0015 0.0015 0.0005")
+    _box(door, "cdi_door_leaf", f"{half_w} 0.004 {half_z}", _DOOR, pos=leaf)
     _sub(task.equality, "joint", name="cdi_door_lock", joint1="cdi_door_hinge",
          polycoef="0 0 0 0 0", solref="0.005 1")  # fmt: skip
-    _sub(task.contact, "exclude", body1="cdi_wall", body2="cdi_door")
+    for i in range(2):
+        _sub(task.contact, "exclude", body1=f"cdi_wall{i}_body", body2="cdi_door")
 
 
 def _zone_site(world: ET.Element, name: str, rgba: str) -> None:
@@ -145,10 +160,10 @@ class Scene:
         mujoco.mj_forward(self.model, self.data)
 
     def _set_box(self, name: str, x: tuple[float, float], y: tuple[float, float],
-                 z: tuple[float, float], origin: np.ndarray | None = None) -> None:  # fmt: skip
+                 z: tuple[float, float]) -> None:  # fmt: skip
         gid = self._ids[name]
         centre, half = _world_box(x, y, z)
-        self.model.geom_pos[gid] = centre if origin is None else centre - origin
+        self.model.body_pos[self.model.geom_bodyid[gid]] = centre
         self.model.geom_size[gid] = half
 
     def _plate(self, layout: RobosuiteLayout) -> None:
@@ -168,16 +183,13 @@ class Scene:
     def _door(self, layout: RobosuiteLayout) -> None:
         door = layout.door
         assert door is not None
-        t, top = 0.01, door.height
-        lo, hi = door.hinge_y, door.hinge_y + door.width
+        t, top = 0.01, WALL_HEIGHT
+        lo, hi = door.hinge_y, door.hinge_y + DOOR_WIDTH
         self._set_box("cdi_wall0", (door.x - t, door.x + t), (door.wall_y[0], lo - DOOR_GAP),
                       (0.0, top))  # fmt: skip
         self._set_box("cdi_wall1", (door.x - t, door.x + t), (hi + DOOR_GAP, door.wall_y[1]),
                       (0.0, top))  # fmt: skip
-        hinge = to_world((door.x, lo, 0.0))
-        self.model.body_pos[self._ids["cdi_door"]] = hinge
-        self._set_box("cdi_door_leaf", (door.x - 0.004, door.x + 0.004),
-                      (lo + DOOR_GAP, hi - DOOR_GAP), (DOOR_BOTTOM, top), origin=hinge)  # fmt: skip
+        self.model.body_pos[self._ids["cdi_door"]] = to_world((door.x, lo, 0.0))
 
     # --------------------------------------------------------------------------- switches
     def set_locked(self, locked: bool) -> None:

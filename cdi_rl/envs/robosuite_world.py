@@ -90,8 +90,10 @@ class RobosuiteConfig:
     """Horizon of gymnasium's ``TimeLimit`` (robosuite runs with ``ignore_done=True``)."""
     control_freq: int = 20
     """Policy steps per simulated second."""
-    sim_timestep: float = 0.002
-    """MuJoCo's timestep (robosuite's ``macros.SIMULATION_TIMESTEP``); see ``docs/worlds.md``."""
+    sim_timestep: float = 0.005
+    """MuJoCo's timestep (robosuite's ``macros.SIMULATION_TIMESTEP``, default 0.002 there): 10
+    substeps per action instead of 25, about 2.2 times the steps/s, the same executor success
+    rates (``docs/worlds.md``)."""
     osc_output_max: float = 0.1
     """Largest goal offset (m) of the ``OSC_POSITION`` controller per unit action (robosuite's
     default is 0.05, which caps the arm at about 0.012 m per step)."""
@@ -224,8 +226,8 @@ def _zone(rng: np.random.Generator, other: Zone | None) -> Zone:
 
 
 def _locked(layout: RobosuiteLayout, rng: np.random.Generator) -> None:
-    width = float(rng.uniform(0.2, 0.24))
-    hinge = -0.5 * width + float(rng.uniform(-0.02, 0.02))
+    width = 0.22  # robosuite_mjcf.DOOR_WIDTH: the leaf is compiled at this width
+    hinge = -0.5 * width + float(rng.uniform(-0.03, 0.03))
     layout.door = DoorSpec(0.0, hinge, width, WALL_HEIGHT)
     layout.lock_zone = _zone(rng, layout.switch_zone)
 
@@ -298,12 +300,8 @@ def make_robosuite(
         from cdi_rl.envs.robosuite_env import RobosuitePickPlaceEnv
     except ImportError as e:
         raise ImportError(f"the robosuite world needs robosuite and MuJoCo: {INSTALL_HINT}") from e
-    env = RobosuitePickPlaceEnv(list(_as_list(novelty)), cfg, render_mode)
+    env = RobosuitePickPlaceEnv(novelty, cfg, render_mode)
     return TimeLimit(env, max_episode_steps=horizon)
-
-
-def _as_list(spec: str | Novelty | Sequence[str | Novelty]) -> list[str | Novelty]:
-    return [spec] if isinstance(spec, (str, Novelty)) else list(spec)
 
 
 register_world("robosuite", make_robosuite, replace=True)
