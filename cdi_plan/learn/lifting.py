@@ -50,6 +50,11 @@ class Lifter:
             choices.setdefault(c, []).append(c)
         self._choices: dict[str, tuple[str, ...]] = {k: tuple(v) for k, v in choices.items()}
 
+    @property
+    def objects(self) -> Mapping[str, tuple[str, ...]]:
+        """Return the liftable objects (parameters' objects and constants) and their terms."""
+        return self._choices
+
     def liftable(self, atom: Atom) -> bool:
         """Return whether every argument of ``atom`` is a parameter object or a constant."""
         return all(a in self._choices for a in atom.args)

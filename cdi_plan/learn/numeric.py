@@ -108,9 +108,11 @@ def common_features(rows: Sequence[tuple[Values, Values]]) -> list[Atom]:
 
 def _lifted(lifter: Lifter, fluents: FluentMap) -> Values:
     out: Values = {}
+    known = lifter.objects
     for fluent, value in fluents.items():
-        for lifted in lifter.lift(fluent):
-            out[lifted] = Fraction(value)
+        if all(a in known for a in fluent.args):
+            for lifted in lifter.lift(fluent):
+                out[lifted] = Fraction(value)
     return out
 
 

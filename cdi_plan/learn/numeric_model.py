@@ -98,18 +98,33 @@ class Evidence:
         satisfies its boolean preconditions and makes every feature known.
         """
         pre = sorted(acc.precondition())
-        variables = {f"?{i}" for i in range(acc.arity)}
+        order = [f"?{i}" for i in range(acc.arity)]
+        variables = set(order)
+        covered = {t for a in pre for t in a.args if is_variable(t)}
+        binders = []  # the fewest features that bind the parameters the preconditions leave free
+        for f in features:
+            free = {t for t in f.args if is_variable(t)} - covered
+            if free:
+                binders.append(f)
+                covered |= free
+        compiled = [(f.name, f.args) for f in features]
         values: list[list[float]] = []
         executed: list[bool] = []
         for state, op, args, facts, fluents in self.pool:
+            fl = state.fluents
             for binding in _bindings(pre, facts, {}):
-                for full in _bindings(features, fluents, binding):
-                    if set(full) != variables:
+                for full in _bindings(binders, fluents, binding):
+                    if len(full) != len(variables):
                         continue
-                    fl = state.fluents
-                    values.append([float(fl[_ground(f, full)]) for f in features])
-                    done = op == id(acc) and args == tuple(full[f"?{i}"] for i in range(acc.arity))
-                    executed.append(done)
+                    row = []
+                    for name, fargs in compiled:
+                        v = fl.get(Atom(name, tuple(full.get(t, t) for t in fargs)))
+                        if v is None:
+                            break
+                        row.append(float(v))
+                    else:
+                        values.append(row)
+                        executed.append(op == id(acc) and args == tuple(full[v] for v in order))
         return np.array(values, dtype=float).reshape(len(values), len(features)), executed
 
     def failed_values(
