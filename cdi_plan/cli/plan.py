@@ -8,15 +8,18 @@ from __future__ import annotations
 
 import json
 import sys
+from typing import Any
 
 import click
 
 from cdi_plan.cli.common import BAD_INPUT, NO_RESULT, TIMEOUT, fail, reporting_errors
-from cdi_plan.io.pddl_files import read_domain, read_problem
-from cdi_plan.pddl_build import format_number
-from cdi_plan.planning.planner import DIRECT_ENGINES, Planner, PlannerConfig
+from cdi_plan.exceptions import PlanningError
+from cdi_plan.planning.early import EarlyRun
+from cdi_plan.planning.enhsp import ENHSP_SEARCH
 from cdi_plan.planning.result import PlanResult, PlanStatus, state_to_json
-from cdi_plan.problem import Problem
+
+# The PDDL reader and printer (pddl, lark) are imported inside main(), after ENHSP has been
+# started on the files, so that the JVM's start-up and Python's imports and parsing overlap.
 
 __all__ = ["main"]
 
@@ -29,13 +32,15 @@ _EXIT = {
 
 
 def _text(result: PlanResult) -> str:
+    from cdi_plan.pddl_build import format_number
+
     lines = [str(a) for a in result.steps]
     cost = format_number(result.cost) if result.cost is not None else "?"
     lines.append(f"; cost = {cost} ({len(result.steps)} steps)")
     return "\n".join(lines)
 
 
-def _json(result: PlanResult, problem: Problem, domain_file: str, problem_file: str) -> str:
+def _json(result: PlanResult, problem: Any, domain_file: str, problem_file: str) -> str:
     data = {"domain": domain_file, "problem": problem_file, **result.to_json()}
     data["initial_state"] = state_to_json(problem.init)
     return json.dumps(data, indent=2)
@@ -49,7 +54,8 @@ def _json(result: PlanResult, problem: Problem, domain_file: str, problem_file: 
     "--planner",
     default="enhsp",
     show_default=True,
-    help=f"Engine: {', '.join(DIRECT_ENGINES)} (ENHSP run directly; enhsp-opt is cost-optimal), "
+    help=f"Engine: {', '.join(sorted(ENHSP_SEARCH))} (ENHSP run directly; enhsp-opt is "
+    "cost-optimal), "
     "or any installed unified-planning engine, e.g. up:enhsp, pyperplan, fast-downward.",
 )
 @click.option(
@@ -75,11 +81,15 @@ def main(
     jvm_options: tuple[str, ...],
 ) -> None:
     """Solve PROBLEM.pddl in DOMAIN.pddl and print one (action arg ...) per line, then the cost."""
+    early = _start_early(planner, domain_file, problem_file, timeout, jvm_options)
     with reporting_errors():
-        domain = read_domain(domain_file)
-        problem = read_problem(problem_file, domain)
-        config = PlannerConfig(planner, timeout, jvm_options=jvm_options)
-        result = Planner(config).plan(domain, problem)
+        try:
+            result, problem = _solve(
+                domain_file, problem_file, planner, timeout, jvm_options, early
+            )
+        finally:
+            if early is not None:
+                early.cancel()
     if as_json:
         click.echo(_json(result, problem, domain_file, problem_file))
     elif result.found:
@@ -88,6 +98,41 @@ def main(
     if code:
         fail(f"{result.status.value}: {result.message}", code)
     sys.exit(0)
+
+
+def _start_early(
+    engine: str, domain_file: str, problem_file: str, timeout: float, jvm: tuple[str, ...]
+) -> EarlyRun | None:
+    """Start a direct ENHSP engine on the files now; ``None`` if it cannot start."""
+    if engine not in ENHSP_SEARCH:
+        return None
+    try:
+        return EarlyRun(engine, domain_file, problem_file, timeout, jvm)
+    except (PlanningError, OSError):
+        return None  # the normal path reports a missing Java or ENHSP
+
+
+def _solve(
+    domain_file: str,
+    problem_file: str,
+    engine: str,
+    timeout: float,
+    jvm_options: tuple[str, ...],
+    early: EarlyRun | None,
+) -> tuple[PlanResult, Any]:
+    from cdi_plan.io.pddl_check import check_problem
+    from cdi_plan.io.pddl_files import read_domain, read_problem
+    from cdi_plan.planning.planner import Planner, PlannerConfig, result_from_answer
+
+    domain = read_domain(domain_file)
+    problem = read_problem(problem_file, domain)
+    check_problem(problem, domain)
+    if early is not None:
+        result = result_from_answer(domain, problem, engine, early.answer())
+        if result is not None:
+            return result, problem
+    config = PlannerConfig(engine, timeout, jvm_options=jvm_options)
+    return Planner(config).plan(domain, problem), problem
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -27,7 +27,15 @@ from cdi_plan.planning.result import PlanResult, PlanStatus
 from cdi_plan.planning.validate import InvalidPlanError, plan_cost, simulate
 from cdi_plan.problem import Problem
 
-__all__ = ["DIRECT_ENGINES", "Encoding", "Planner", "PlannerConfig", "encode", "plan"]
+__all__ = [
+    "DIRECT_ENGINES",
+    "Encoding",
+    "Planner",
+    "PlannerConfig",
+    "encode",
+    "plan",
+    "result_from_answer",
+]
 
 DIRECT_ENGINES = tuple(sorted(ENHSP_SEARCH))
 """The engines run without unified-planning."""
@@ -108,6 +116,23 @@ def _result(
     return PlanResult(
         PlanStatus.FOUND, steps, states, plan_cost(domain, steps), engine, raw.seconds
     )
+
+
+def result_from_answer(
+    domain: Domain, problem: Problem, engine: str, raw: RawAnswer
+) -> PlanResult | None:
+    """Turn an engine's answer on the user's own files into a validated result.
+
+    The files' names are matched case-insensitively with ours. ``None`` when the answer cannot
+    be used (the engine failed to read the files, or its plan does not replay here): plan on
+    the printed files instead.
+    """
+    if raw.status is PlanStatus.ERROR:
+        return None
+    actions = {op.name.lower(): op.name for op in domain.operators}
+    objects = {o.lower(): o for o, _ in (*domain.constants, *problem.objects)}
+    result = _result(domain, problem, engine, Encoding("", "", actions, objects), raw)
+    return None if result.status is PlanStatus.ERROR else result
 
 
 class Planner:
