@@ -45,7 +45,7 @@ from cdi_rl.train_callbacks import (
     tensorboard_writer,
 )
 
-__all__ = ["TrainResult", "train", "write_toml"]
+__all__ = ["TrainResult", "load_policy", "load_run_config", "train", "write_toml"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -286,6 +286,19 @@ def _toml_value(value: Any) -> str:
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     raise TypeError(f"cannot write {value!r} as TOML")
+
+
+def load_policy(path: str | Path, env: Any = None) -> SAC:
+    """Load a saved model (``final_model.zip`` or a checkpoint) for inference.
+
+    The machine and the ICM are not part of the file: the model gets a plain one-slot
+    replay buffer (``model.predict`` needs none; continue *training* with ``train(resume=True)``).
+    """
+    from stable_baselines3.common.buffers import ReplayBuffer
+
+    return SAC.load(
+        path, env=env, custom_objects={"replay_buffer_class": ReplayBuffer, "buffer_size": 1}
+    )
 
 
 def load_run_config(out: str | Path, **overrides: Any) -> TrainConfig:

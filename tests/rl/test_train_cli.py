@@ -7,6 +7,7 @@ import io
 import zipfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 from click.testing import CliRunner
@@ -14,7 +15,7 @@ from click.testing import CliRunner
 from cdi_plan.io.transitions import iter_records
 from cdi_rl.cli_train import main
 from cdi_rl.configs import config_from_dict, load_config
-from cdi_rl.train import train
+from cdi_rl.train import load_policy, train
 
 TINY = """
 [sac]
@@ -73,6 +74,10 @@ def test_a_tiny_bimodel_run_writes_the_run_folder(tmp_path: Path, tiny: Path) ->
         records = list(iter_records(f))
     assert records and all(r.transition.state != r.transition.next_state for r in records)
     assert '"reach_drop"' in (out / "task.json").read_text(encoding="utf-8")
+    policy = load_policy(out / "final_model.zip")
+    obs = np.zeros(44, np.float32)  # 40 world features + 4 machine states
+    action, _ = policy.predict(obs, deterministic=True)
+    assert action.shape == (4,)
 
 
 def test_an_existing_run_folder_needs_resume(tmp_path: Path, tiny: Path) -> None:
