@@ -13,7 +13,6 @@ drop bin (world ``+y``), ``+y`` points towards the robot (world ``-x``), ``z`` i
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -192,10 +191,12 @@ def _sample_can(rng: np.random.Generator) -> tuple[float, float]:
 
 
 def _hole(layout: RobosuiteLayout, rng: np.random.Generator) -> None:
-    # the hole's centre lies 0.06-0.07 from the compartment's centre along x: a can centred over
-    # the compartment rests on the plate with its axis >= 0.02 outside the hole's edge
+    # the hole's centre lies 0.07-0.075 from the compartment's centre along -x: a can released
+    # within 0.006 of the compartment's centre lies (all but a millimetre) on the plate, so it
+    # cannot tip into the hole; the hole still fits inside the compartment. Only the -x side:
+    # the far (+x) side of the compartment is beyond the Panda's reach at drop height
     cx, cy = ROBOSUITE_WORLD.drop_center
-    dx = float(rng.uniform(0.06, 0.07)) * (1.0 if rng.random() < 0.5 else -1.0)
+    dx = -float(rng.uniform(0.07, 0.075))
     dy = float(rng.uniform(-0.04, 0.04))
     layout.hole = (cx + dx, cy + dy, HOLE_HALF)
 
@@ -212,17 +213,18 @@ def _obstacle(layout: RobosuiteLayout, rng: np.random.Generator) -> None:
 
 
 def _zone(rng: np.random.Generator, other: Zone | None) -> Zone:
-    """Sample a trigger zone above the pick bin's robot side, away from ``other``."""
-    for _ in range(100):
-        zone = Zone(
-            float(rng.uniform(-0.5, -0.15)),
-            float(rng.uniform(0.15, 0.25)),
-            float(rng.uniform(0.12, 0.22)),
-            0.03,
-        )
-        if other is None or math.dist((zone.x, zone.y), (other.x, other.y)) >= 0.12:
-            return zone
-    raise InputError("could not place a trigger zone apart from the other one")
+    """Sample a trigger zone over the far robot-side corner of the pick bin.
+
+    The corner lies off every path the base executors take (start pose -> can -> drop bin), so
+    a base plan never triggers a zone by chance. A second zone goes 0.15-0.2 higher.
+    """
+    z0 = 0.12 if other is None else other.z + 0.15
+    return Zone(
+        float(rng.uniform(-0.5, -0.45)),
+        float(rng.uniform(0.17, 0.24)),
+        float(rng.uniform(z0, z0 + 0.05)),
+        0.03,
+    )
 
 
 def _locked(layout: RobosuiteLayout, rng: np.random.Generator) -> None:

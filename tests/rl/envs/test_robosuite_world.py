@@ -63,6 +63,22 @@ def test_gymnasium_check_env_is_clean() -> None:
     assert [str(w.message) for w in caught] == []
 
 
+def test_gym_id_builds_the_world_with_its_time_limit() -> None:
+    import gymnasium as gym
+
+    from cdi_rl.envs import ROBOSUITE_GYM_ID
+
+    env = gym.make(ROBOSUITE_GYM_ID, novelty="obstacle")
+    try:
+        assert env.spec is not None and env.spec.max_episode_steps == 300
+        base: Any = env.unwrapped
+        assert base.novelties == ("obstacle",)
+        obs, _ = env.reset(seed=0)
+        assert obs[field_slice("pole_present")][0] == 1.0
+    finally:
+        env.close()
+
+
 def test_action_is_4d_osc_position_and_validated() -> None:
     env = world("base")
     assert env.action_space.shape == (4,)
