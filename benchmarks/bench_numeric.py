@@ -75,8 +75,10 @@ DOMAINS: dict[str, tuple[list[dict[str, Any]], list[dict[str, Any]]]] = {
     ),
     "sailing": (
         [
-            {"num_boats": b, "num_people": p, "seed": i, "max_distance": 30}
-            for i, (b, p) in enumerate([(1, 1), (1, 2), (2, 2)])
+            # people within reach of 50-step walks: with max_distance 30 the walks of the
+            # first run saved one person (d = -22) only, too little to identify the relation
+            {"num_boats": b, "num_people": p, "seed": i, "max_distance": 10}
+            for i, (b, p) in enumerate([(1, 2), (1, 3), (2, 3), (2, 4)])
         ],
         [
             {"num_boats": b, "num_people": p, "seed": 100 + i, "max_distance": 100}
@@ -182,7 +184,8 @@ def score(learned: Path, true: Path, tests: list[Path], timeout: float) -> dict[
     try:
         rep = evaluate_files(learned, true)
         out["syntax"] = {
-            c: (rep.macro_precision(c), rep.macro_recall(c)) for c in ("num_pre", "num_eff", None)
+            c or "all": (rep.macro_precision(c), rep.macro_recall(c))
+            for c in ("num_pre", "num_eff", None)
         }
     except InputError as e:
         out["syntax_error"] = str(e)
@@ -196,7 +199,9 @@ def score(learned: Path, true: Path, tests: list[Path], timeout: float) -> dict[
 def _fmt_pr(res: dict[str, Any], category: str | None) -> str:
     if "syntax" not in res:
         return "unparsable"
-    p, r = res["syntax"][category]
+    table = res["syntax"]
+    key = category or "all"
+    p, r = table[key] if key in table else table["null"]  # "null": JSON of an older run
     return f"{p:.2f}/{r:.2f}"
 
 
