@@ -19,6 +19,8 @@ from cdi_rl.curiosity import Curiosity
 from cdi_rl.reward_machine import RewardConfig, RewardMachine
 from cdi_rl.sample_rewards import DenseWaypoints, SampleRewards
 
+torch.set_num_threads(1)  # small nets: one thread is faster, and fair to the load
+
 P, Q, R = Atom("p", ()), Atom("q", ()), Atom("r", ())
 F = 3  # env features: a 3-D "gripper position"
 GAMMA = 0.9

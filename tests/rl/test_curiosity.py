@@ -11,6 +11,8 @@ import torch
 from cdi_rl.configs import ICMConfig
 from cdi_rl.curiosity import ICM, Curiosity, RunningScale
 
+torch.set_num_threads(1)  # small nets: one thread is faster, and fair to the load
+
 SMALL = ICMConfig(feature_dim=8, encoder_hidden=(16,), model_hidden=(16,), normalise=False, clip=0)
 
 
