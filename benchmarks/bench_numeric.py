@@ -269,14 +269,19 @@ def time_zenotravel(args: argparse.Namespace) -> None:
     cdi = learn_cdi(jsonl, work / "cdi2k.pddl")
     nsam = learn_nsam(args.probe, work / "domain.pddl", jsonl, work / "nsam2k.pddl")
     print()
-    print("Learning 2,000 zenotravel transitions (CPU s of learning, parsing excluded):")
+    print("Learning 2,000 zenotravel transitions (process CPU seconds):")
+    wall = cdi.get("cli_wall", 0)
     print(
-        f"- cdi: {cdi['cpu']:.2f} s (cdi-learn-ops end to end: {cdi.get('cli_wall', 0):.2f} s wall)"
+        f"- cdi: {cdi['cpu']:.2f} s for JSONL parsing + learning + PDDL text, in-process "
+        f"(cdi-learn-ops end to end: {wall:.2f} s wall)"
     )
     if "error" in nsam:
         print(f"- N-SAM: failed: {nsam['error']}")
     else:
-        print(f"- N-SAM: {nsam['cpu']:.2f} s CPU ({nsam['seconds']:.2f} s wall)")
+        print(
+            f"- N-SAM: {nsam['cpu']:.2f} s for learn_action_model only, conversion excluded "
+            f"({nsam['seconds']:.2f} s wall)"
+        )
 
 
 def main() -> int:
