@@ -139,14 +139,16 @@ class RewardsConfig:
     checkpoint's waypoint over the length of that leg (DESIGN's ``κ·(u - d_u(s)/d_max)``);
     ``"none"``. ``Φ = 0`` on acceptance and ``sign·κ·(d_0 + 2)`` in dead states (below every live
     state, so that dying never pays)."""
-    shaping_scale: float = 0.5
-    """``κ``: scale of the potential."""
+    shaping_scale: float = 1.0
+    """``κ``: scale of the potential (one leg of the plan is worth ``κ``)."""
     shaping_sign: float = -1.0
     """``sign``: ``-1`` makes ``Φ`` grow towards acceptance (the useful sign); ``+1`` is the
     pitfall kept for experiments (it rewards moving away)."""
-    shaping_gamma: float = 0.0
-    """``gamma_s`` of the shaping term; ``0`` takes SAC's ``gamma`` (policy invariance needs them
-    equal)."""
+    shaping_gamma: float = 1.0
+    """``gamma_s`` of the shaping term; ``0`` takes SAC's ``gamma``. Equal discounts give exact
+    policy invariance but, with ``Φ < 0``, a living bonus ``(1 - gamma)·|Φ|`` per step as large as
+    the progress signal; ``1`` (default) pays exactly the progress ``Φ(s') - Φ(s)`` (see
+    docs/learning-stack.md for the measured difference)."""
     terminate_on_dead: bool = True
     """End the episode when the machine can no longer accept (e.g. the can was dropped)."""
 

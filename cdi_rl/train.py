@@ -18,6 +18,7 @@ step's gradient updates; every RNG is restored). Needs torch and stable-baseline
 
 from __future__ import annotations
 
+import csv
 import json
 import random
 import shutil
@@ -241,12 +242,19 @@ def _open_record(out: Path, config: TrainConfig, state: dict[str, Any] | None) -
 
 
 def _truncate_csv(path: Path, step: int) -> None:
-    """Drop the evaluations made after the checkpoint (the resumed run makes them again)."""
+    """Drop the evaluations made after the checkpoint (the resumed run makes them again).
+
+    Rows are rewritten in the current columns (a column a run made by an older version lacks
+    is left empty).
+    """
     if not path.exists():
         return
-    lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
-    kept = lines[:1] + [ln for ln in lines[1:] if int(ln.split(",", 1)[0]) <= step]
-    path.write_text("".join(kept), encoding="utf-8")
+    with path.open(newline="", encoding="utf-8") as f:
+        rows = [r for r in csv.DictReader(f) if int(r["step"]) <= step]
+    with path.open("w", newline="", encoding="utf-8") as f:
+        writer = csv.DictWriter(f, EVAL_FIELDS, restval="", extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
 
 
 # -- run folder -----------------------------------------------------------------------------

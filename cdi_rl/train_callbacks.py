@@ -35,6 +35,7 @@ EVAL_FIELDS = (
     "mean_length",
     "checkpoints_reached",
     "episodes_done",
+    "train_success",
     "train_reward",
     "train_intrinsic",
     "train_progress",
@@ -156,6 +157,7 @@ class EvalCallback(BaseCallback):
             "mean_length": result.mean_length,
             "checkpoints_reached": result.checkpoints_reached,
             "episodes_done": self.episodes_done,
+            "train_success": _mean(getattr(self.model, "ep_success_buffer", ())),
             "train_reward": stats.get("reward", 0.0),
             "train_intrinsic": stats.get("intrinsic", 0.0),
             "train_progress": stats.get("progress", 0.0),
@@ -174,6 +176,11 @@ class EvalCallback(BaseCallback):
         if self.on_eval is not None:
             self.on_eval(row)
         return row
+
+
+def _mean(values: Any) -> float:
+    values = list(values)
+    return float(np.mean(values)) if values else 0.0
 
 
 def _fmt(value: float) -> str:

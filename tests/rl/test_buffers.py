@@ -24,7 +24,9 @@ torch.set_num_threads(1)  # small nets: one thread is faster, and fair to the lo
 P, Q, R = Atom("p", ()), Atom("q", ()), Atom("r", ())
 F = 3  # env features: a 3-D "gripper position"
 GAMMA = 0.9
-EXTRINSIC = RewardsConfig(combine="extrinsic", curiosity=False, crm=False, shaping="none")
+EXTRINSIC = RewardsConfig(
+    combine="extrinsic", curiosity=False, crm=False, shaping="none", shaping_gamma=0.0
+)  # shaping_gamma 0: SAC's gamma, GAMMA below
 
 
 def machine() -> RewardMachine:
@@ -265,3 +267,13 @@ def test_sac_trains_with_the_buffer_on_the_locked_task() -> None:
     assert agent.buffer.pos == 120
     stats = agent.buffer.stats.pop()
     assert stats["intrinsic"] > 0 and set(stats) >= {"machine", "shaping", "progress"}
+
+
+def test_undiscounted_shaping_pays_exactly_the_progress() -> None:
+    # shaping_gamma = 1: F = Phi' - Phi, no living bonus; Phi(u) = -0.5 d(u)
+    buf = make_buffer(replace(EXTRINSIC, shaping="machine", shaping_scale=0.5, shaping_gamma=1.0))
+    put(buf, 0, bits(R))  # 0 -> 0: 0
+    put(buf, 0, bits(R, P))  # 0 -> 1: 1 + 0.5
+    put(buf, 1, bits(R, Q))  # 1 -> accept: 2 + 0.5
+    _, _, rew, _ = sample_all(buf)
+    np.testing.assert_allclose(rew[:, 0], [0.0, 1.5, 2.5], rtol=1e-6)
