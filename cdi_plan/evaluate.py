@@ -31,9 +31,7 @@ from __future__ import annotations
 
 import os
 import re
-import sys
 from collections.abc import Iterable, Iterator, Mapping
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
@@ -45,6 +43,7 @@ from pddl.logic.base import And, Not
 from pddl.logic.predicates import EqualTo, Predicate
 
 from cdi_plan.exceptions import InputError
+from cdi_plan.io.pddl_files import restored_tracebacklimit
 from cdi_plan.model import Atom
 from cdi_plan.numeric import Expr
 
@@ -486,20 +485,6 @@ def _object_as_root(text: str) -> str:
     return text[: found.start()] + types + rest
 
 
-@contextmanager
-def _tracebacklimit_kept() -> Iterator[None]:
-    """Undo the pddl package's ``sys.tracebacklimit = 0`` after a failed parse."""
-    had = hasattr(sys, "tracebacklimit")
-    old = getattr(sys, "tracebacklimit", None)
-    try:
-        yield
-    finally:
-        if had:
-            sys.tracebacklimit = old
-        elif hasattr(sys, "tracebacklimit"):
-            del sys.tracebacklimit
-
-
 def read_pddl_domain(path: str | os.PathLike[str]) -> pddl.core.Domain:
     """Parse a PDDL domain file with the :mod:`pddl` package (see :func:`parse_pddl_domain`).
 
@@ -532,7 +517,7 @@ def parse_pddl_domain(text: str, path: str = "<string>") -> pddl.core.Domain:
     text = _object_as_root(_NEGATIVE_NUMBER.sub(r"(- \1)", text))
     from pddl.parser.domain import DomainParser
 
-    with _tracebacklimit_kept():
+    with restored_tracebacklimit():
         try:
             return DomainParser()(text)
         except Exception as e:  # lark, pddl validation and TypeError escape as they are

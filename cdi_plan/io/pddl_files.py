@@ -13,7 +13,6 @@ import itertools
 import os
 import re
 import sys
-import tempfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import replace
@@ -22,6 +21,7 @@ from typing import Any, TypeVar
 
 from cdi_plan.domain import OBJECT, Domain, Signature
 from cdi_plan.exceptions import InputError
+from cdi_plan.io.files import write_text_atomic
 from cdi_plan.io.pddl_check import check_domain, check_problem
 from cdi_plan.io.problem_text import problem_to_text
 from cdi_plan.pddl_build import ROOT_TYPE, NameMap, domain_to_text
@@ -111,7 +111,8 @@ def _new_parser(kind: str) -> Any:
 
 
 @contextmanager
-def _restored_tracebacklimit() -> Iterator[None]:
+def restored_tracebacklimit() -> Iterator[None]:
+    """Undo the pddl package's ``sys.tracebacklimit = 0`` after a failed parse."""
     had = hasattr(sys, "tracebacklimit")
     old = getattr(sys, "tracebacklimit", None)
     try:
@@ -150,7 +151,7 @@ def _parse(kind: str, text: str, path: str) -> Any:
     from pddl.exceptions import PDDLError
 
     try:
-        with _restored_tracebacklimit(), _dropping_parser_on_error(kind):
+        with restored_tracebacklimit(), _dropping_parser_on_error(kind):
             try:
                 return _parser(kind)(text)
             except TypeError:
@@ -344,15 +345,7 @@ def read_problem(path: str | os.PathLike[str], domain: Domain | None = None) -> 
 
 def write_atomic(path: str | os.PathLike[str], text: str) -> None:
     """Write ``text`` to ``path`` atomically: readers see the old file or the new one."""
-    target = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_text_atomic(path, text)
 
 
 def write_domain(
