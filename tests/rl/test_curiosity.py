@@ -69,7 +69,7 @@ def test_bonus_is_computed_without_gradients_in_eval_mode() -> None:
     modes: list[bool] = []
     cur.model.encoder.register_forward_hook(lambda mod, i, o: modes.append(mod.training))
     out = cur.bonus(*toy_batch(4))
-    assert modes == [False, False] and not out.requires_grad
+    assert modes == [False] and not out.requires_grad  # one encoder call for s and s'
     assert cur.model.training  # restored
     cur.update(*toy_batch(4))
     assert modes[-1] is True
