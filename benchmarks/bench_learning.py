@@ -3,7 +3,7 @@
 Same network, same task, same process, methods interleaved (A B C A B C ...) so that the load
 of the machine hits them alike. Usage:
 
-    python benchmarks/bench_learning.py [--steps 2000] [--repeats 3] [--net 64,64]
+    python benchmarks/bench_learning.py [--steps 2000] [--repeats 3] [--net 64,64] [--icm-every 1]
 """
 
 from __future__ import annotations
@@ -21,9 +21,12 @@ from cdi_rl.task import make_task, make_task_env, task_machine
 METHODS = ("sac", "prm", "bimodel")
 
 
-def one_run(method: str, steps: int, net: list[int], batch: int) -> float:
+def one_run(method: str, steps: int, net: list[int], batch: int, icm_every: int) -> float:
     cfg = config_from_dict(
-        {"sac": {"learning_starts": 100, "net_arch": net, "batch_size": batch}},
+        {
+            "sac": {"learning_starts": 100, "net_arch": net, "batch_size": batch},
+            "icm": {"update_every": icm_every},
+        },
         method=method,
         steps=steps,
     )
@@ -43,15 +46,19 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--net", default="64,64")
     ap.add_argument("--batch", type=int, default=128)
+    ap.add_argument("--icm-every", type=int, default=2, help="icm.update_every")
     args = ap.parse_args()
     torch.set_num_threads(1)
     net = [int(x) for x in args.net.split(",")]
     rates: dict[str, list[float]] = {m: [] for m in METHODS}
     for _ in range(args.repeats):
         for m in METHODS:
-            rates[m].append(one_run(m, args.steps, net, args.batch))
+            rates[m].append(one_run(m, args.steps, net, args.batch, args.icm_every))
     base = statistics.median(rates["sac"])
-    print(f"net {net}, batch {args.batch}, {args.steps} steps x {args.repeats} (median)")
+    print(
+        f"net {net}, batch {args.batch}, icm.update_every {args.icm_every}, "
+        f"{args.steps} steps x {args.repeats} (median)"
+    )
     for m in METHODS:
         med = statistics.median(rates[m])
         runs = ", ".join(f"{r:.0f}" for r in rates[m])

@@ -124,6 +124,7 @@ class MachineReplayBuffer(ReplayBuffer):
         self.curiosity = curiosity
         self.feature_dim = feature_dim
         self.icm_updates = icm_updates
+        self.icm_batches = 0
         self.stats = BatchStats()
         shape = (self.buffer_size, self.n_envs)
         self.machine_states = np.zeros(shape, dtype=np.int64)
@@ -206,7 +207,9 @@ class MachineReplayBuffer(ReplayBuffer):
         s = torch.as_tensor(obs[:, : self.feature_dim], device=dev)
         a = torch.as_tensor(actions, device=dev)
         s2 = torch.as_tensor(next_obs[:, : self.feature_dim], device=dev)
-        if self.icm_updates:
+        every = self.curiosity.config.update_every
+        self.icm_batches += 1
+        if self.icm_updates and (self.icm_batches - 1) % every == 0:
             bonus = self.curiosity.bonus_and_update(s, a, s2)
         else:
             bonus = self.curiosity.bonus(s, a, s2)

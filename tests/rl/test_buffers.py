@@ -263,7 +263,8 @@ def test_sac_trains_with_the_buffer_on_the_locked_task() -> None:
     env = make_task_env(task, rm)
     agent = make_agent(cfg, env, rm, task.dense_waypoints())
     agent.model.learn(120)
-    assert agent.curiosity is not None and agent.curiosity.updates == 120 - 50
+    # 70 gradient steps (120 - learning_starts), the ICM updated on every second batch
+    assert agent.curiosity is not None and agent.curiosity.updates == 35
     assert agent.buffer.pos == 120
     stats = agent.buffer.stats.pop()
     assert stats["intrinsic"] > 0 and set(stats) >= {"machine", "shaping", "progress"}
@@ -277,3 +278,14 @@ def test_undiscounted_shaping_pays_exactly_the_progress() -> None:
     put(buf, 1, bits(R, Q))  # 1 -> accept: 2 + 0.5
     _, _, rew, _ = sample_all(buf)
     np.testing.assert_allclose(rew[:, 0], [0.0, 1.5, 2.5], rtol=1e-6)
+
+
+def test_icm_update_every_k_batches_still_pays_the_bonus_on_each() -> None:
+    torch.manual_seed(2)
+    icm = ICMConfig(feature_dim=4, encoder_hidden=(8,), model_hidden=(8,), update_every=3)
+    cur = Curiosity(F, 2, icm)
+    buf = make_buffer(replace(EXTRINSIC, combine="intrinsic", curiosity=True), cur)
+    put(buf, 0, bits(R), (0.1, 0.0, 0.0), (0.0, 0.3, 0.0))
+    rewards = [sample_all(buf)[2][0, 0] for _ in range(7)]
+    assert cur.updates == 3  # batches 1, 4 and 7
+    assert all(r > 0 for r in rewards) and cur.scale.count == 7
