@@ -37,20 +37,9 @@ except ImportError as e:  # pragma: no cover - exercised only without the extra
 
 from cdi_rl.curiosity import Curiosity
 from cdi_rl.sample_rewards import SampleRewards
+from cdi_rl.task import EnvTermination
 
 __all__ = ["BatchStats", "EnvTermination", "MachineReplayBuffer"]
-
-
-class EnvTermination(gym.Wrapper[Any, Any, Any, Any]):
-    """Copy the environment's own ``terminated`` into ``info["env_terminated"]``.
-
-    Put it *under* the reward-machine wrapper, whose ``terminated`` also covers the machine.
-    """
-
-    def step(self, action: Any) -> tuple[Any, Any, bool, bool, dict[str, Any]]:
-        """Step and record the env's termination."""
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        return obs, reward, terminated, truncated, {**info, "env_terminated": bool(terminated)}
 
 
 class BatchStats:

@@ -23,7 +23,6 @@ from gymnasium.wrappers import TimeLimit
 
 from cdi_plan.exceptions import InputError
 from cdi_plan.model import State
-from cdi_rl.buffers import EnvTermination
 from cdi_rl.configs import RewardsConfig, TaskConfig
 from cdi_rl.envs import Detector, TransitionRecorder, make_world, oracle_plan, run_plan
 from cdi_rl.envs.executors import Executor
@@ -35,6 +34,7 @@ from cdi_rl.wrappers import RewardMachineWrapper
 
 __all__ = [
     "AdaptationTask",
+    "EnvTermination",
     "ResetInto",
     "TaskSuccess",
     "make_task",
@@ -172,6 +172,18 @@ def task_machine(task: AdaptationTask, config: RewardsConfig) -> RewardMachine:
     return RewardMachine.from_plan(
         [task.trace[0], goal_state], config=pay, numeric="none", invariant="none"
     )
+
+
+class EnvTermination(gym.Wrapper[Any, Any, Any, Any]):
+    """Copy the environment's own ``terminated`` into ``info["env_terminated"]``.
+
+    Put it *under* the reward-machine wrapper, whose ``terminated`` also covers the machine.
+    """
+
+    def step(self, action: Any) -> tuple[Any, Any, bool, bool, dict[str, Any]]:
+        """Step and record the env's termination."""
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return obs, reward, terminated, truncated, {**info, "env_terminated": bool(terminated)}
 
 
 class ResetInto(gym.Wrapper[Any, Any, Any, Any]):

@@ -140,7 +140,7 @@ def test_ent_coef_accepts_auto_or_a_number() -> None:
 
 def test_importing_configs_loads_no_torch_and_cdi_rl_loads_no_sb3() -> None:
     code = (
-        "import sys, cdi_plan, cdi_rl, cdi_rl.configs, cdi_rl.sample_rewards\n"
+        "import sys, cdi_plan, cdi_rl, cdi_rl.configs, cdi_rl.sample_rewards, cdi_rl.task\n"
         "print(sorted(m for m in ('torch', 'stable_baselines3') if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
