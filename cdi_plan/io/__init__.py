@@ -1,0 +1,1 @@
+"""Readers and writers of cdi's file formats (transitions JSONL, PDDL)."""

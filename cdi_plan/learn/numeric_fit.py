@@ -24,7 +24,6 @@ from cdi_plan.numeric import Expr, Monomial, NumericEffect
 __all__ = ["Fit", "fit_effect", "monomial_columns", "monomial_matrix", "monomials"]
 
 
-
 @dataclass(frozen=True, slots=True)
 class Fit:
     """A fitted effect and how well the data determines it."""

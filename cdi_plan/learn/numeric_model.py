@@ -89,9 +89,7 @@ class Evidence:
         if len(kept) < 1000:
             kept.append((action.args, state))
 
-    def groundings(
-        self, acc: Accumulator, features: list[Atom]
-    ) -> tuple[np.ndarray, list[bool]]:
+    def groundings(self, acc: Accumulator, features: list[Atom]) -> tuple[np.ndarray, list[bool]]:
         """Return the values of ``features`` at every sampled grounding, and which were executed.
 
         A grounding is a sampled state with a binding of all the operator's parameters that

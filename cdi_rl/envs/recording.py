@@ -18,7 +18,7 @@ import numpy as np
 
 from cdi_plan.exceptions import InputError
 from cdi_plan.io.transitions import number_text, state_to_json
-from cdi_plan.model import Atom, Number, State
+from cdi_plan.model import Atom, State
 from cdi_rl.envs.detector import Detector
 
 __all__ = ["OBJECT_TYPES", "TransitionRecorder", "number_text", "state_to_json"]

@@ -274,8 +274,12 @@ def test_incremental_equals_batch(seed: int, cut: int) -> None:
 
 
 def test_grounded_operator_gets_the_atoms_that_held_only_where_it_failed() -> None:
-    failed = Transition(S("(at pick)", "(locked door)"), S("(at pick)", "(locked door)"),
-                        A("(reach drop)"), success=False)
+    failed = Transition(
+        S("(at pick)", "(locked door)"),
+        S("(at pick)", "(locked door)"),
+        A("(reach drop)"),
+        success=False,
+    )
     unlock = Transition(S("(at pick)", "(locked door)"), S("(at pick)"), A("(unlock door)"))
     ok = Transition(S("(at pick)"), S("(at drop)"), A("(reach drop)"))
     other = Transition(S("(at drop)"), S("(at pick)"), A("(reach pick)"))

@@ -29,6 +29,11 @@ def L(text: str) -> Atom:
     return parse_lifted_atom(text)
 
 
+def _counter_state(values: dict[str, int], max_int: int) -> State:
+    fluents = {Atom("value", (k,)): v for k, v in values.items()}
+    return State(frozenset(), FluentMap({**fluents, Atom("max_int"): max_int}))
+
+
 def counters_walk(seed: int, n: int = 400, counters: int = 3, max_int: int = 6) -> list[Transition]:
     rng = random.Random(seed)
     names = [f"c{i}" for i in range(counters)]
@@ -40,9 +45,11 @@ def counters_walk(seed: int, n: int = 400, counters: int = 3, max_int: int = 6) 
         action, c = rng.choice(options)
         before = dict(values)
         values[c] += 1 if action == "increment" else -1
-        state = lambda vs: State(frozenset(), FluentMap(  # noqa: E731
-            {**{Atom("value", (k,)): v for k, v in vs.items()}, Atom("max_int"): max_int}))
-        out.append(Transition(state(before), state(values), Atom(action, (c,))))
+        out.append(
+            Transition(
+                _counter_state(before, max_int), _counter_state(values, max_int), Atom(action, (c,))
+            )
+        )
     return out
 
 
@@ -89,8 +96,12 @@ def test_a_product_of_two_fluents_is_found() -> None:
     rng = random.Random(3)
     rows = []
     for _ in range(20):
-        pre = {fuel: F(rng.randint(500, 900)), dist: F(rng.randint(1, 99)),
-               burn: F(rng.randint(1, 5)), L("(capacity ?a)"): F(1000)}
+        pre = {
+            fuel: F(rng.randint(500, 900)),
+            dist: F(rng.randint(1, 99)),
+            burn: F(rng.randint(1, 5)),
+            L("(capacity ?a)"): F(1000),
+        }
         rows.append((pre, {fuel: pre[fuel] - pre[dist] * pre[burn]}))
     fit = fit_effect(fuel, rows, sorted(rows[0][0]))
     assert fit is not None and fit.determined
@@ -106,7 +117,6 @@ def test_assign_and_rational_coefficients() -> None:
 
 
 def test_no_consistent_effect_is_reported_not_invented() -> None:
-    x = Atom("x")
     data = [Transition(S(x=v), S(x=v * v + 1), Atom("sq")) for v in (1, 2, 3, 5)]
     learner = OperatorLearner()
     learner.add_all(data)
@@ -156,7 +166,9 @@ def test_effects_mode_learns_purely_numeric_operators() -> None:
 
 @settings(max_examples=40, deadline=None)
 @given(
-    st.integers(-5, 5), st.integers(-5, 5), st.integers(0, 3),
+    st.integers(-5, 5),
+    st.integers(-5, 5),
+    st.integers(0, 3),
     st.lists(st.tuples(st.integers(-20, 20), st.integers(-20, 20)), min_size=4, max_size=12),
 )
 def test_learned_numeric_effects_reproduce_their_data(a: int, b: int, c: int, points) -> None:
