@@ -115,6 +115,10 @@ class FluentMap(Mapping[Atom, Number]):
     def __getitem__(self, key: Atom) -> Number:
         return self._data[key]
 
+    def get(self, key: Atom, default: Number | None = None) -> Number | None:  # type: ignore[override]
+        """Return the value of ``key``, or ``default`` (a dict look-up: this is a hot path)."""
+        return self._data.get(key, default)
+
     def __iter__(self) -> Iterator[Atom]:
         return iter(self._data)
 

@@ -81,9 +81,13 @@ class NumericRows:
             out = cached[2]
         else:
             out = []
+        liftings: dict[tuple[tuple[str, ...], Atom], tuple[Atom, ...]] = {}
+        lifters: dict[tuple[str, ...], Lifter] = {}
         for args, pre, post in self.rows[len(out) :]:
-            lifter = Lifter(args, constants)
-            out.append((_lifted(lifter, pre), _lifted(lifter, post)))
+            lifter = lifters.get(args)
+            if lifter is None:
+                lifter = lifters[args] = Lifter(args, constants)
+            out.append((_lifted(lifter, pre, liftings), _lifted(lifter, post, liftings)))
         self._cache = (constants, self._replaced, out)
         return list(out)
 
@@ -106,13 +110,23 @@ def common_features(rows: Sequence[tuple[Values, Values]]) -> list[Atom]:
     return sorted(common)
 
 
-def _lifted(lifter: Lifter, fluents: FluentMap) -> Values:
+def _lifted(
+    lifter: Lifter,
+    fluents: FluentMap,
+    memo: dict[tuple[tuple[str, ...], Atom], tuple[Atom, ...]],
+) -> Values:
+    """Lift the fluents of one row (``memo`` caches the liftings of a fluent per grounding)."""
     out: Values = {}
-    known = lifter.objects
+    args = tuple(lifter.binding.values())
     for fluent, value in fluents.items():
-        if all(a in known for a in fluent.args):
-            for lifted in lifter.lift(fluent):
-                out[lifted] = Fraction(value)
+        key = (args, fluent)
+        lifted = memo.get(key)
+        if lifted is None:
+            lifted = memo[key] = tuple(lifter.lift(fluent))
+        if lifted:
+            v = Fraction(value)
+            for atom in lifted:
+                out[atom] = v
     return out
 
 
