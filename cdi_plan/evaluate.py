@@ -33,7 +33,6 @@ import os
 import re
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
-from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
@@ -44,6 +43,7 @@ from pddl.logic.predicates import EqualTo, Predicate
 
 from cdi_plan.exceptions import InputError
 from cdi_plan.io.pddl_files import restored_tracebacklimit
+from cdi_plan.io.pddl_numeric import NumericReadError, read_expr
 from cdi_plan.model import Atom
 from cdi_plan.numeric import Expr
 
@@ -321,48 +321,12 @@ _EFFECTS = (fn.Increase, fn.Decrease, fn.Assign, fn.ScaleUp, fn.ScaleDown)
 _NOT_SCORED = Atom("total-cost")
 
 
-def _times(a: Expr, b: Expr) -> Expr:
-    return Expr.of((ma + mb, ca * cb) for ma, ca in a.terms for mb, cb in b.terms)
-
-
-def _number(value: Any) -> Fraction:
-    return Fraction(str(value))  # exact for decimals written in the file (0.1 is 1/10)
-
-
-def _fluent(f: fn.NumericFunction, rename: Mapping[str, str]) -> Atom:
-    return Atom(str(f.name).lower(), tuple(_term(t, rename) for t in f.terms))
-
-
 def _expr(e: Any, rename: Mapping[str, str], what: str) -> Expr:
     """Return the canonical sum of monomials of a pddl numeric expression."""
-    if isinstance(e, fn.NumericValue):
-        return Expr.constant(_number(e.value))
-    if isinstance(e, fn.NumericFunction):
-        return Expr.of([((_fluent(e, rename),), 1)])
-    if isinstance(e, fn.UnaryMinus):
-        return -_expr(e.operand, rename, what)
-    if not isinstance(e, fn.Plus | fn.Minus | fn.Times | fn.Divide):
-        raise InputError(f"{what}: cannot read the numeric expression {e}")
-    parts = [_expr(x, rename, what) for x in e.operands]
-    if isinstance(e, fn.Plus):
-        return Expr.of(t for p in parts for t in p.terms)
-    if isinstance(e, fn.Minus):
-        return (
-            -parts[0]
-            if len(parts) == 1
-            else parts[0] + Expr.of(t for p in parts[1:] for t in (-p).terms)
-        )
-    if isinstance(e, fn.Times):
-        product = Expr.constant(1)
-        for p in parts:
-            product = _times(product, p)
-        return product
-    result = parts[0]
-    for p in parts[1:]:
-        if len(p.terms) != 1 or p.terms[0][0] != ():
-            raise InputError(f"{what}: division by a non-constant expression in {e} is not scored")
-        result = result.scaled(1 / p.terms[0][1])
-    return result
+    try:
+        return read_expr(e, lambda t: _term(t, rename), str.lower)
+    except NumericReadError as err:
+        raise InputError(f"{what}: cannot read the numeric expression: {err}") from None
 
 
 def _condition_text(lit: Any, rename: Mapping[str, str], what: str) -> str:
@@ -388,7 +352,7 @@ def _effect_text(lit: Any, rename: Mapping[str, str], what: str) -> str | None:
     if not isinstance(lit, _EFFECTS):
         raise InputError(f"{what}: {lit} is not a numeric effect cdi can score")
     target, value = lit.operands
-    fluent = _fluent(target, rename)
+    ((fluent,), _) = _expr(target, rename, what).terms[0]
     if fluent == _NOT_SCORED:
         return None
     old = Expr.of([((fluent,), 1)])
@@ -398,7 +362,7 @@ def _effect_text(lit: Any, rename: Mapping[str, str], what: str) -> str | None:
     elif isinstance(lit, fn.Decrease):
         new = old + -e
     elif isinstance(lit, fn.ScaleUp):
-        new = _times(old, e)
+        new = _expr(fn.Times(target, value), rename, what)
     elif isinstance(lit, fn.ScaleDown):
         new = _expr(fn.Divide(target, value), rename, what)
     else:

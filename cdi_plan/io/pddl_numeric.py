@@ -9,6 +9,7 @@ numbers; division only by a constant. Numbers are exact (``0.1`` is ``1/10``).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from fractions import Fraction
 from typing import Any
 
@@ -56,29 +57,30 @@ class NumericReadError(Exception):
     """A numeric construct outside what the model represents; the message names it."""
 
 
-def _fluent(f: NumericFunction, term: Any) -> Atom:
-    return Atom(str(f.name), tuple(term(t) for t in f.terms))
+def _fluent(f: NumericFunction, term: Any, name: Callable[[str], str] = str) -> Atom:
+    return Atom(name(str(f.name)), tuple(term(t) for t in f.terms))
 
 
 def _times(a: Expr, b: Expr) -> Expr:
     return Expr.of((ma + mb, ca * cb) for ma, ca in a.terms for mb, cb in b.terms)
 
 
-def read_expr(e: Any, term: Any) -> Expr:
+def read_expr(e: Any, term: Any, name: Callable[[str], str] = str) -> Expr:
     """Return the exact sum of monomials of a ``pddl`` numeric expression.
 
     :param term: maps a ``pddl`` term to our string (``?x`` or an object).
+    :param name: maps a function name to ours (the evaluator lower-cases).
     :raises NumericReadError: a construct that is not a polynomial (division by a fluent).
     """
     if isinstance(e, NumericValue):
         return Expr.constant(Fraction(str(e.value)))
     if isinstance(e, NumericFunction):
-        return Expr.of([((_fluent(e, term),), 1)])
+        return Expr.of([((_fluent(e, term, name),), 1)])
     if isinstance(e, UnaryMinus):
-        return -read_expr(e.operand, term)
+        return -read_expr(e.operand, term, name)
     if not isinstance(e, Plus | Minus | Times | Divide):
         raise NumericReadError(f"numeric expression {e} ({type(e).__name__})")
-    parts = [read_expr(x, term) for x in e.operands]
+    parts = [read_expr(x, term, name) for x in e.operands]
     if isinstance(e, Plus):
         return Expr.of(t for p in parts for t in p.terms)
     if isinstance(e, Minus):
