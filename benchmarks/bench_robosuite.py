@@ -31,18 +31,7 @@ def _bare(cfg: RobosuiteConfig) -> Any:
     import robosuite as suite  # after robosuite_env, which quiets robosuite's import advice
 
     with robosuite_env._timestep(cfg.sim_timestep):
-        return suite.make(
-            "PickPlaceCan",
-            robots="Panda",
-            controller_configs=robosuite_env._controller_config(cfg),
-            has_renderer=False,
-            has_offscreen_renderer=False,
-            use_camera_obs=False,
-            hard_reset=False,
-            ignore_done=True,
-            control_freq=cfg.control_freq,
-            horizon=10**9,
-        )
+        return suite.make("PickPlaceCan", **robosuite_env.env_kwargs(cfg))
 
 
 def _rate(step: Any, actions: np.ndarray) -> float:

@@ -75,6 +75,24 @@ def _timestep(value: float) -> Iterator[None]:
         macros.SIMULATION_TIMESTEP = old
 
 
+def env_kwargs(cfg: RobosuiteConfig) -> dict[str, Any]:
+    """Return the robosuite ``make`` arguments every world shares.
+
+    No renderer, no rebuild on reset, no done flag (the time limit is gymnasium's).
+    """
+    return {
+        "robots": "Panda",
+        "controller_configs": _controller_config(cfg),
+        "has_renderer": False,
+        "has_offscreen_renderer": False,
+        "use_camera_obs": False,
+        "hard_reset": False,
+        "ignore_done": True,
+        "control_freq": cfg.control_freq,
+        "horizon": 10**9,
+    }
+
+
 def _controller_config(cfg: RobosuiteConfig) -> dict[str, Any]:
     part = load_part_controller_config(default_controller="OSC_POSITION")
     part["output_max"] = [cfg.osc_output_max] * 3
@@ -165,17 +183,9 @@ class RobosuitePickPlaceEnv(gym.Env[np.ndarray, np.ndarray]):
         with _timestep(cfg.sim_timestep):
             self.sim_env = _NoveltyPickPlaceCan(
                 self.novelties,
-                robots="Panda",
-                controller_configs=_controller_config(cfg),
                 initialization_noise={"magnitude": cfg.joint_noise, "type": "gaussian"},
-                has_renderer=False,
-                has_offscreen_renderer=False,
-                use_camera_obs=False,
-                hard_reset=False,
-                ignore_done=True,
-                control_freq=cfg.control_freq,
-                horizon=10**9,
                 bin2_pos=mjcf.bin2_position(self.novelties),
+                **env_kwargs(cfg),
             )
         scene = self.sim_env.cdi_scene
         assert scene is not None  # set while robosuite builds the env
