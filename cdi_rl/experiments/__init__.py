@@ -1,0 +1,8 @@
+"""Experiments: the methods compared, the paper's metrics, grids, backends and reports.
+
+``cdi-experiment experiment.toml`` (:mod:`.cli`) reads a grid (:mod:`.grid`), runs each
+method (:mod:`.methods`, :mod:`.her`) on each world, novelty and seed in local processes or Ray
+tasks (:mod:`.backends`, :mod:`.runs`), and writes ``results.csv``, ``summary.md`` and
+``curves.png`` (:mod:`.report`) with ``T_adapt`` and ``SR_post`` (:mod:`.metrics`). See
+``docs/experiments.md``. Importing this package loads no torch.
+"""

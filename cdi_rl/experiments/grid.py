@@ -1,0 +1,300 @@
+"""An experiment: a grid of worlds x novelties x methods x seeds, read from TOML.
+
+::
+
+    name = "small"                   # optional, shown in the report
+    worlds = ["tabletop"]
+    novelties = ["hole", "elevated", "obstacle", "locked", "lightoff"]
+    methods = ["bimodel", "prm", "icm", "sac", "her"]
+    seeds = 3                        # 0, 1, 2; or a list such as [0, 5, 7]
+    budget = 40000                   # env steps per run
+    eval_every = 2000                # env steps between evaluations
+    n_eval = 1                       # deterministic episodes per evaluation
+    threshold = 0.8                  # T_adapt: first evaluation with success >= threshold
+
+    [train]                          # cdi-train sections applied to every run
+    sac = { net_arch = [64, 64] }
+    [overrides.bimodel]              # cdi-train sections for one method only
+    icm = { update_every = 1 }
+
+Every run's :class:`~cdi_rl.configs.TrainConfig` is built (and checked) when the file is read.
+No torch here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from cdi_plan.exceptions import InputError
+from cdi_rl.configs import TrainConfig, config_from_dict
+
+__all__ = ["GRID_KEYS", "Experiment", "RunSpec", "experiment_from_dict", "load_experiment"]
+
+GRID_KEYS = (
+    "name",
+    "worlds",
+    "novelties",
+    "methods",
+    "seeds",
+    "budget",
+    "eval_every",
+    "n_eval",
+    "threshold",
+    "train",
+    "overrides",
+)
+"""The top-level keys of an experiment file."""
+SET_BY_GRID = ("method", "steps", "seed", "task.world", "task.novelty", "eval.every",
+               "eval.episodes")  # fmt: skip
+"""cdi-train keys the grid sets; ``[train]`` and ``[overrides]`` may not set them."""
+
+
+@dataclass(frozen=True, slots=True)
+class RunSpec:
+    """One run of the grid.
+
+    :ivar world: the world.
+    :ivar novelty: the novelty injected.
+    :ivar method: the experiment method (``cdi_rl.experiments.methods``).
+    :ivar seed: the run's seed.
+    :ivar config: the full cdi-train configuration of the run (its ``method`` is the method's
+        cdi-train preset; budget, evaluation and seed included).
+    :ivar threshold: the success rate that counts as adapted (``T_adapt``).
+    """
+
+    world: str
+    novelty: str
+    method: str
+    seed: int
+    config: TrainConfig
+    threshold: float = 0.8
+
+    @property
+    def key(self) -> tuple[str, str, str, int]:
+        """Return ``(world, novelty, method, seed)``."""
+        return (self.world, self.novelty, self.method, self.seed)
+
+    @property
+    def budget(self) -> int:
+        """Return the run's step budget."""
+        return self.config.steps
+
+    def folder(self, root: str | Path) -> Path:
+        """Return the run folder under an experiment's output folder."""
+        return Path(root) / self.world / self.novelty / self.method / f"s{self.seed}"
+
+    def label(self) -> str:
+        """Return ``world/novelty/method/s<seed>``."""
+        return f"{self.world}/{self.novelty}/{self.method}/s{self.seed}"
+
+
+@dataclass(frozen=True, slots=True)
+class Experiment:
+    """A grid of runs.
+
+    :ivar name: shown in the report.
+    :ivar worlds: worlds, in order.
+    :ivar novelties: novelties, in order.
+    :ivar methods: methods, in order.
+    :ivar seeds: seeds, in order.
+    :ivar budget: env steps per run.
+    :ivar eval_every: env steps between evaluations.
+    :ivar n_eval: deterministic episodes per evaluation.
+    :ivar threshold: success rate that counts as adapted.
+    :ivar runs: every run, worlds outermost, seeds innermost.
+    :ivar path: the file it was read from, if any.
+    """
+
+    name: str
+    worlds: tuple[str, ...]
+    novelties: tuple[str, ...]
+    methods: tuple[str, ...]
+    seeds: tuple[int, ...]
+    budget: int
+    eval_every: int
+    n_eval: int
+    threshold: float
+    runs: tuple[RunSpec, ...]
+    path: str | None = None
+
+
+def load_experiment(path: str | Path) -> Experiment:
+    """Read an experiment file (see the module docstring).
+
+    :raises InputError: the file is missing or not TOML; a key is unknown, missing or of the
+        wrong type; a world, novelty or method is unknown (named with file and line).
+    """
+    try:
+        import tomllib
+    except ImportError:  # Python 3.10
+        try:
+            import tomli as tomllib  # type: ignore[no-redef,unused-ignore]
+        except ImportError as e:
+            raise ImportError("reading TOML on Python 3.10 needs tomli: pip install tomli") from e
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as e:
+        raise InputError(f"cannot read experiment: {e.strerror}", path=str(p)) from e
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise InputError(f"not valid TOML: {e}", path=str(p)) from e
+    try:
+        return experiment_from_dict(data, path=str(p))
+    except InputError as e:
+        key = _quoted_key(e.message)
+        line = _line_of(text, key) if key else None
+        raise e.located(str(p), line) from None
+
+
+def experiment_from_dict(data: Mapping[str, Any], *, path: str | None = None) -> Experiment:
+    """Build an :class:`Experiment` from a mapping (as TOML gives).
+
+    :raises InputError: as :func:`load_experiment`, without the line.
+    """
+    from cdi_rl.envs import novelty_names, world_names
+    from cdi_rl.experiments.methods import method_names, method_preset
+
+    for key in data:
+        if key not in GRID_KEYS:
+            raise InputError(f"unknown key '{key}'; known: {', '.join(GRID_KEYS)}", path=path)
+    worlds = _names(data, "worlds", world_names(), path)
+    novelties = _names(data, "novelties", novelty_names(), path)
+    methods = _names(data, "methods", method_names(), path)
+    seeds = _seeds(data.get("seeds"), path)
+    budget = _positive_int(data, "budget", path)
+    every = _positive_int(data, "eval_every", path)
+    n_eval = _positive_int(data, "n_eval", path, default=1)
+    threshold = data.get("threshold", 0.8)
+    if isinstance(threshold, bool) or not isinstance(threshold, (int, float)):
+        raise InputError(f"'threshold' must be a number, not {threshold!r}", path=path)
+    if not 0 < threshold <= 1:
+        raise InputError(f"'threshold' must lie in (0, 1], not {threshold!r}", path=path)
+    common = _table(data.get("train", {}), "train", path)
+    overrides = _table(data.get("overrides", {}), "overrides", path)
+    for name in overrides:
+        if name not in methods:
+            raise InputError(f"'overrides.{name}' is not one of the methods", path=path)
+    base = {"steps": budget, "eval": {"every": every, "episodes": n_eval}}
+    configs: dict[tuple[str, str], TrainConfig] = {}
+    for method in methods:
+        extra = _table(overrides.get(method, {}), f"overrides.{method}", path)
+        tables = _merge(_merge(base, common, "train", path), extra, f"overrides.{method}", path)
+        for world in worlds:
+            for novelty in novelties:
+                configs[method, world + "/" + novelty] = config_from_dict(
+                    tables, path=path, method=method_preset(method), world=world, novelty=novelty
+                )
+    runs = tuple(
+        RunSpec(w, n, m, s, _seeded(configs[m, w + "/" + n], s), float(threshold))
+        for w in worlds
+        for n in novelties
+        for m in methods
+        for s in seeds
+    )
+    name = data.get("name", Path(path).stem if path else "experiment")
+    if not isinstance(name, str):
+        raise InputError(f"'name' must be a string, not {name!r}", path=path)
+    return Experiment(
+        name, worlds, novelties, methods, seeds, budget, every, n_eval, float(threshold), runs,
+        path,
+    )  # fmt: skip
+
+
+def _seeded(config: TrainConfig, seed: int) -> TrainConfig:
+    return dataclasses.replace(config, seed=seed)
+
+
+def _names(
+    data: Mapping[str, Any], key: str, known: tuple[str, ...], path: str | None
+) -> tuple[str, ...]:
+    if key not in data:
+        raise InputError(f"'{key}' is missing", path=path)
+    value = data[key]
+    if isinstance(value, str):
+        value = [value]
+    if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
+        raise InputError(f"'{key}' must be a non-empty list of names, not {value!r}", path=path)
+    for v in value:
+        if v not in known:
+            raise InputError(f"'{key}': unknown {v!r}; known: {', '.join(known)}", path=path)
+    if len(set(value)) != len(value):
+        raise InputError(f"'{key}' names one entry twice", path=path)
+    return tuple(value)
+
+
+def _seeds(value: Any, path: str | None) -> tuple[int, ...]:
+    if value is None:
+        raise InputError("'seeds' is missing", path=path)
+    if isinstance(value, int) and not isinstance(value, bool) and value > 0:
+        return tuple(range(value))
+    if (
+        isinstance(value, list)
+        and value
+        and all(isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in value)
+        and len(set(value)) == len(value)
+    ):
+        return tuple(value)
+    raise InputError(
+        f"'seeds' must be a positive count or a list of distinct seeds, not {value!r}", path=path
+    )
+
+
+def _positive_int(
+    data: Mapping[str, Any], key: str, path: str | None, default: int | None = None
+) -> int:
+    value = data.get(key, default)
+    if value is None:
+        raise InputError(f"'{key}' is missing", path=path)
+    if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
+        raise InputError(f"'{key}' must be a positive integer, not {value!r}", path=path)
+    return value
+
+
+def _table(value: Any, name: str, path: str | None) -> dict[str, Any]:
+    if not isinstance(value, Mapping):
+        raise InputError(f"'{name}' must be a table, not {value!r}", path=path)
+    return dict(value)
+
+
+def _merge(
+    base: dict[str, Any], extra: Mapping[str, Any], name: str, path: str | None
+) -> dict[str, Any]:
+    """Return ``base`` with ``extra``'s sections merged in; grid keys are refused."""
+    out = {k: dict(v) if isinstance(v, dict) else v for k, v in base.items()}
+    for key, value in extra.items():
+        if isinstance(value, Mapping):
+            for sub in value:
+                _refuse(f"{key}.{sub}", name, path)
+            out[key] = {**out.get(key, {}), **value}
+        else:
+            _refuse(key, name, path)
+            out[key] = value
+    return out
+
+
+def _refuse(key: str, name: str, path: str | None) -> None:
+    if key in SET_BY_GRID:
+        raise InputError(f"'{name}.{key}' is set by the grid; remove it", path=path)
+
+
+def _quoted_key(message: str) -> str | None:
+    """Return the last part of the first ``'key'`` an error message names."""
+    match = re.search(r"'([A-Za-z_][\w.\[\]]*)'", message)
+    return match.group(1).replace("[]", "").split(".")[-1] if match else None
+
+
+def _line_of(text: str, key: str) -> int | None:
+    """Return the 1-based line where ``key`` is first assigned (``key =`` or ``{ key =``)."""
+    pattern = re.compile(rf"(^|[{{,\s]){re.escape(key)}\s*=")
+    for number, line in enumerate(text.splitlines(), 1):
+        code = line.split("#", 1)[0]
+        if pattern.search(code) or code.strip() in (f"[{key}]", f"[overrides.{key}]"):
+            return number
+    return None

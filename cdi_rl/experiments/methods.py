@@ -1,0 +1,140 @@
+"""The methods an experiment compares, behind one interface, found by name.
+
+A method is a function ``run(spec, out)`` that learns the run's task (``spec.config``: world,
+novelty, seed, budget, evaluation) in the run folder ``out`` and returns the evaluation curve:
+one row per evaluation, at least ``step`` and ``success_rate`` (``eval.csv``'s columns). It
+resumes from ``out/checkpoint`` when the folder holds one (the runner removes any other leftover
+of an interrupted run first).
+
+=========  ===========================================================================
+``sac``     SAC on the sparse reward of the failed operator's effects (cdi-train ``sac``)
+``icm``     SAC + ICM curiosity on the same sparse reward (cdi-train ``icm``)
+``prm``     SAC on the imagined plan's reward machine, CRM, dense shaping (cdi-train ``prm``)
+``bimodel`` CDI, the paper's method (ICM + plan reward machine; :func:`_bimodel`)
+``her``     goal-conditioned SAC + hindsight experience replay on the effects (:mod:`.her`)
+=========  ===========================================================================
+
+No torch at import: each method imports its learning code when it runs.
+"""
+
+from __future__ import annotations
+
+import csv
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from cdi_plan.exceptions import InputError
+from cdi_rl.experiments.grid import RunSpec
+
+__all__ = [
+    "Method",
+    "Row",
+    "get_method",
+    "method_names",
+    "method_preset",
+    "read_eval_csv",
+    "register_method",
+]
+
+Row = dict[str, float]
+"""One evaluation: ``step``, ``success_rate`` and whatever else the method records."""
+RunFn = Callable[[RunSpec, Path], list[Row]]
+"""``run(spec, out)`` -> the evaluation rows."""
+
+
+@dataclass(frozen=True, slots=True)
+class Method:
+    """A method of the comparison.
+
+    :ivar name: its name in experiment files.
+    :ivar preset: the cdi-train method whose configuration (``[rewards]`` preset) a run gets.
+    :ivar run: the run function; module level, so that worker processes can import it.
+    :ivar summary: one line for listings.
+    """
+
+    name: str
+    preset: str
+    run: RunFn
+    summary: str
+
+
+_REGISTRY: dict[str, Method] = {}
+
+
+def register_method(method: Method, *, replace: bool = False) -> None:
+    """Add a method to the registry.
+
+    :raises InputError: the name is taken and ``replace`` is false.
+    """
+    if method.name in _REGISTRY and not replace:
+        raise InputError(f"method {method.name!r} is already registered")
+    _REGISTRY[method.name] = method
+
+
+def method_names() -> tuple[str, ...]:
+    """Return the registered method names, in registration order."""
+    return tuple(_REGISTRY)
+
+
+def get_method(name: str) -> Method:
+    """Return a registered method.
+
+    :raises InputError: an unknown name.
+    """
+    if name not in _REGISTRY:
+        raise InputError(f"unknown method {name!r}; known: {', '.join(_REGISTRY)}")
+    return _REGISTRY[name]
+
+
+def method_preset(name: str) -> str:
+    """Return the cdi-train method whose configuration ``name``'s runs get."""
+    return get_method(name).preset
+
+
+def read_eval_csv(path: Path) -> list[Row]:
+    """Read an ``eval.csv`` into rows of numbers (``step`` as an int; empty cells skipped)."""
+    with path.open(newline="", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    out: list[Row] = []
+    for r in rows:
+        row: Row = {k: float(v) for k, v in r.items() if k != "step" and v not in ("", None)}
+        out.append({"step": int(r["step"]), **row})
+    return out
+
+
+def train_method(spec: RunSpec, out: Path) -> list[Row]:
+    """Run ``cdi_rl.train.train`` with the spec's config (resuming a checkpoint if any)."""
+    from cdi_rl.train import train
+
+    train(spec.config, out, resume=True, progress=None, tensorboard=False)
+    return read_eval_csv(out / "eval.csv")
+
+
+# ------------------------------------------------------------------------------------------
+# BIMODEL (CDI) -- PLACEHOLDER TO REWIRE.
+# CDI's loop (Algorithm 2) is being written as ``cdi_rl.cdi.adapt_run`` (issue 9). Until it
+# lands, ``bimodel`` is cdi-train's ``bimodel`` preset (ICM + the oracle's imagined-plan
+# machine, CRM, dense shaping). Replace the body of ``_bimodel`` with the call to
+# ``adapt_run``; it must return the evaluation rows like every method.
+# ------------------------------------------------------------------------------------------
+def _bimodel(spec: RunSpec, out: Path) -> list[Row]:
+    """Run CDI (the paper's Bi-Model): for now cdi-train's ``bimodel`` preset (see above)."""
+    return train_method(spec, out)
+
+
+def _her(spec: RunSpec, out: Path) -> list[Row]:
+    """Run goal-conditioned SAC with hindsight experience replay (:mod:`.her`)."""
+    from cdi_rl.experiments.her import train_her
+
+    return train_her(spec.config, out)
+
+
+for _method in (
+    Method("bimodel", "bimodel", _bimodel, "CDI: ICM + imagined-plan reward machine"),
+    Method("prm", "prm", train_method, "imagined-plan reward machine, no ICM"),
+    Method("icm", "icm", train_method, "ICM on the sparse effects reward, no machine"),
+    Method("sac", "sac", train_method, "plain SAC on the sparse effects reward"),
+    Method("her", "sac", _her, "goal-conditioned SAC + HER on the effects"),
+):
+    register_method(_method)

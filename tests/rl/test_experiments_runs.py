@@ -1,0 +1,143 @@
+"""Tiny grids end to end: local processes and Ray give the same rows; resume; HER's goal env."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from cdi_rl.configs import TaskConfig, config_from_dict
+from cdi_rl.experiments.cli import main
+from cdi_rl.experiments.grid import load_experiment
+from cdi_rl.experiments.methods import get_method
+from cdi_rl.experiments.runs import RunResult, execute, run_status
+from cdi_rl.train import train
+
+TINY = """\
+name = "tiny"
+worlds = ["tabletop"]
+novelties = ["locked"]
+methods = ["bimodel", "prm", "her"]
+seeds = 1
+budget = 250
+eval_every = 100
+
+[train]
+sac = { learning_starts = 60, batch_size = 16, net_arch = [16, 16], buffer_size = 2000 }
+icm = { feature_dim = 4, encoder_hidden = [8], model_hidden = [8] }
+task = { horizon = 40 }
+eval = { checkpoint_every = 100 }
+"""
+WALL = ("wall_s", "steps_per_s")
+
+
+def rows_of(result_json: Path) -> list[dict[str, float]]:
+    rows = json.loads(result_json.read_text(encoding="utf-8"))["rows"]
+    return [{k: v for k, v in r.items() if k not in WALL} for r in rows]
+
+
+@pytest.fixture(scope="module")
+def grid(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    """The tiny grid run through the CLI on the local backend (2 spawned processes)."""
+    tmp = tmp_path_factory.mktemp("grid")
+    toml = tmp / "tiny.toml"
+    toml.write_text(TINY, encoding="utf-8")
+    out = tmp / "local"
+    result = CliRunner().invoke(main, [str(toml), "--out", str(out), "--workers", "2"])
+    assert result.exit_code == 0, result.stderr
+    return toml, out
+
+
+def test_the_local_backend_writes_runs_and_the_report(grid: tuple[Path, Path]) -> None:
+    out = grid[1]
+    for method in ("bimodel", "prm", "her"):
+        run = out / "tabletop" / "locked" / method / "s0"
+        assert (run / "result.json").is_file() and (run / "eval.csv").is_file()
+        assert [r["step"] for r in rows_of(run / "result.json")] == [100, 200, 250]
+    with (out / "results.csv").open(encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    assert [(r["method"], r["seed"], r["budget"]) for r in rows] == [
+        ("bimodel", "0", "250"), ("prm", "0", "250"), ("her", "0", "250"),
+    ]  # fmt: skip
+    assert (out / "curves.png").read_bytes()[:4] == b"\x89PNG"
+    summary = (out / "summary.md").read_text(encoding="utf-8")
+    assert "3 of 3 runs finished" in summary and "| her |" in summary and "n/a" in summary
+
+
+def test_finished_runs_are_not_run_again(grid: tuple[Path, Path]) -> None:
+    toml, out = grid
+    marker = out / "tabletop" / "locked" / "prm" / "s0" / "result.json"
+    before = marker.stat().st_mtime_ns
+    result = CliRunner().invoke(main, [str(toml), "--out", str(out)])
+    assert result.exit_code == 0
+    assert "3 of 3 runs already done; running 0" in result.stderr
+    assert marker.stat().st_mtime_ns == before
+
+
+def test_a_folder_of_another_grid_is_refused(grid: tuple[Path, Path], tmp_path: Path) -> None:
+    out = grid[1]
+    other = tmp_path / "other.toml"
+    other.write_text(TINY.replace("net_arch = [16, 16]", "net_arch = [8]"), encoding="utf-8")
+    result = CliRunner().invoke(main, [str(other), "--out", str(out)])
+    assert result.exit_code == 2 and "holds a run with another configuration" in result.stderr
+
+
+def test_an_interrupted_run_resumes_to_the_same_rows(
+    grid: tuple[Path, Path], tmp_path: Path
+) -> None:
+    toml, out = grid
+    spec = next(s for s in load_experiment(toml).runs if s.method == "prm")
+    # the "interrupted" run: the same config stopped at 180 steps (checkpoint at ~100 steps)
+    train(dataclasses.replace(spec.config, steps=180), spec.folder(tmp_path), tensorboard=False)
+    assert run_status(spec, tmp_path) == "resume"
+    outcome = execute(spec, tmp_path, get_method("prm"))
+    assert isinstance(outcome, RunResult), outcome
+    folder = spec.folder(tmp_path)
+    assert json.loads((folder / "summary.json").read_text())["resumed_from"] is not None
+    assert rows_of(folder / "result.json") == rows_of(spec.folder(out) / "result.json")
+
+
+def test_the_ray_backend_gives_the_same_rows(grid: tuple[Path, Path], tmp_path: Path) -> None:
+    ray = pytest.importorskip("ray", reason="the Ray backend needs ray: pip install 'cdi[ray]'")
+    toml, out = grid
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        result = CliRunner().invoke(main, [str(toml), "--out", str(tmp_path), "--backend", "ray"])
+    finally:
+        ray.shutdown()
+    assert result.exit_code == 0, result.stderr
+    for method in ("bimodel", "prm", "her"):
+        rel = Path("tabletop", "locked", method, "s0", "result.json")
+        assert rows_of(tmp_path / rel) == rows_of(out / rel), method
+    local = (out / "results.csv").read_text().splitlines()
+    remote = (tmp_path / "results.csv").read_text().splitlines()
+    strip = [",".join(line.split(",")[:10]) for line in local]  # up to wall_s
+    assert strip == [",".join(line.split(",")[:10]) for line in remote]
+
+
+def test_the_her_goal_env() -> None:
+    from cdi_rl.agent import feature_dim
+    from cdi_rl.experiments.her import GoalTaskEnv
+    from cdi_rl.task import make_task, make_task_env, task_machine
+
+    config = config_from_dict({}, method="sac")
+    task = make_task(TaskConfig(novelty="hole"))
+    rm = task_machine(task, config.rewards)
+    inner = make_task_env(task, rm)
+    env = GoalTaskEnv(inner, task.goal, feature_dim(inner, rm), reward=2.0)
+    obs, _ = env.reset()
+    # hole: drop's effects (at can drop_bin) (gripper_open gripper) (not grasped) (not near)
+    assert [str(a) for a in env.positive] == ["(at can drop_bin)", "(gripper_open gripper)"]
+    assert obs["observation"].shape == (40,)
+    assert obs["desired_goal"].tolist() == [1.0] * 4
+    assert obs["achieved_goal"].tolist() == [0.0, 0.0, 0.0, 0.0]  # holding the can above
+    achieved = np.array([[1, 1, 1, 1], [1, 0, 1, 1], [0, 0, 0, 0]], np.float32)
+    desired = np.ones((3, 4), np.float32)
+    assert env.compute_reward(achieved, desired, None).tolist() == [2.0, 0.0, 0.0]
+    _, reward, *_ = env.step(env.action_space.sample() * 0)
+    assert reward == 0.0
