@@ -119,3 +119,17 @@ def test_the_shipped_experiments_load(name: str) -> None:
         assert len(exp.runs) == 250
     else:
         assert len(exp.seeds) == 3 and exp.eval_every == 2000
+
+
+def test_the_cli_and_backends_load_no_torch_sb3_or_ray() -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, cdi_rl.experiments.cli, cdi_rl.experiments.backends\n"
+        "print(sorted(m for m in ('torch', 'stable_baselines3', 'ray') if m in sys.modules))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT
+    )
+    assert out.stdout.strip() == "[]"
