@@ -131,21 +131,27 @@ def run_ray(
         task = ray.remote(num_cpus=1)(_ray_execute)
         root_s = str(Path(root).resolve())
         refs = {task.remote(s, root_s, get_method(s.method)): i for i, s in enumerate(specs)}
-        results: dict[int, Outcome] = {}
-        pending = list(refs)
-        while pending:
-            finished, pending = ray.wait(pending, num_returns=1)
-            outcome: Outcome = ray.get(finished[0])
-            if isinstance(outcome, RunResult) and not (outcome.out / "result.json").exists():
-                outcome.out.mkdir(parents=True, exist_ok=True)
-                write_result(outcome)
-            results[refs[finished[0]]] = outcome
-            if on_done is not None:
-                on_done(outcome)
+        results = _gather(ray, refs, on_done)
     finally:
         if started:
             ray.shutdown()
     return [results[i] for i in range(len(specs))]
+
+
+def _gather(ray: Any, refs: dict[Any, int], on_done: OnDone | None) -> dict[int, Outcome]:
+    """Collect the tasks' outcomes as they finish; write missing ``result.json`` files here."""
+    results: dict[int, Outcome] = {}
+    pending = list(refs)
+    while pending:
+        finished, pending = ray.wait(pending, num_returns=1)
+        outcome: Outcome = ray.get(finished[0])
+        if isinstance(outcome, RunResult) and not (outcome.out / "result.json").exists():
+            outcome.out.mkdir(parents=True, exist_ok=True)
+            write_result(outcome)
+        results[refs[finished[0]]] = outcome
+        if on_done is not None:
+            on_done(outcome)
+    return results
 
 
 def _init_args(address: str | None, workers: int | None) -> dict[str, Any]:

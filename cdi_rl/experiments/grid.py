@@ -159,7 +159,7 @@ def experiment_from_dict(data: Mapping[str, Any], *, path: str | None = None) ->
     :raises InputError: as :func:`load_experiment`, without the line.
     """
     from cdi_rl.envs import novelty_names, world_names
-    from cdi_rl.experiments.methods import method_names, method_preset
+    from cdi_rl.experiments.methods import method_names
 
     for key in data:
         if key not in GRID_KEYS:
@@ -171,28 +171,11 @@ def experiment_from_dict(data: Mapping[str, Any], *, path: str | None = None) ->
     budget = _positive_int(data, "budget", path)
     every = _positive_int(data, "eval_every", path)
     n_eval = _positive_int(data, "n_eval", path, default=1)
-    threshold = data.get("threshold", 0.8)
-    if isinstance(threshold, bool) or not isinstance(threshold, (int, float)):
-        raise InputError(f"'threshold' must be a number, not {threshold!r}", path=path)
-    if not 0 < threshold <= 1:
-        raise InputError(f"'threshold' must lie in (0, 1], not {threshold!r}", path=path)
-    common = _table(data.get("train", {}), "train", path)
-    overrides = _table(data.get("overrides", {}), "overrides", path)
-    for name in overrides:
-        if name not in methods:
-            raise InputError(f"'overrides.{name}' is not one of the methods", path=path)
+    threshold = _threshold(data.get("threshold", 0.8), path)
     base = {"steps": budget, "eval": {"every": every, "episodes": n_eval}}
-    configs: dict[tuple[str, str], TrainConfig] = {}
-    for method in methods:
-        extra = _table(overrides.get(method, {}), f"overrides.{method}", path)
-        tables = _merge(_merge(base, common, "train", path), extra, f"overrides.{method}", path)
-        for world in worlds:
-            for novelty in novelties:
-                configs[method, world + "/" + novelty] = config_from_dict(
-                    tables, path=path, method=method_preset(method), world=world, novelty=novelty
-                )
+    configs = _configs(data, base, methods, worlds, novelties, path)
     runs = tuple(
-        RunSpec(w, n, m, s, _seeded(configs[m, w + "/" + n], s), float(threshold))
+        RunSpec(w, n, m, s, dataclasses.replace(configs[m, w, n], seed=s), threshold)
         for w in worlds
         for n in novelties
         for m in methods
@@ -202,13 +185,44 @@ def experiment_from_dict(data: Mapping[str, Any], *, path: str | None = None) ->
     if not isinstance(name, str):
         raise InputError(f"'name' must be a string, not {name!r}", path=path)
     return Experiment(
-        name, worlds, novelties, methods, seeds, budget, every, n_eval, float(threshold), runs,
-        path,
-    )  # fmt: skip
+        name, worlds, novelties, methods, seeds, budget, every, n_eval, threshold, runs, path
+    )
 
 
-def _seeded(config: TrainConfig, seed: int) -> TrainConfig:
-    return dataclasses.replace(config, seed=seed)
+def _threshold(value: Any, path: str | None) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(f"'threshold' must be a number, not {value!r}", path=path)
+    if not 0 < value <= 1:
+        raise InputError(f"'threshold' must lie in (0, 1], not {value!r}", path=path)
+    return float(value)
+
+
+def _configs(
+    data: Mapping[str, Any],
+    base: dict[str, Any],
+    methods: tuple[str, ...],
+    worlds: tuple[str, ...],
+    novelties: tuple[str, ...],
+    path: str | None,
+) -> dict[tuple[str, str, str], TrainConfig]:
+    """Return the config (seed 0) of each ``(method, world, novelty)``: base, [train], overrides."""
+    from cdi_rl.experiments.methods import method_preset
+
+    common = _table(data.get("train", {}), "train", path)
+    overrides = _table(data.get("overrides", {}), "overrides", path)
+    for name in overrides:
+        if name not in methods:
+            raise InputError(f"'overrides.{name}' is not one of the methods", path=path)
+    configs = {}
+    for m in methods:
+        extra = _table(overrides.get(m, {}), f"overrides.{m}", path)
+        tables = _merge(_merge(base, common, "train", path), extra, f"overrides.{m}", path)
+        for w in worlds:
+            for n in novelties:
+                configs[m, w, n] = config_from_dict(
+                    tables, path=path, method=method_preset(m), world=w, novelty=n
+                )
+    return configs
 
 
 def _names(

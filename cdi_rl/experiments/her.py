@@ -118,9 +118,8 @@ def train_her(config: TrainConfig, out: str | Path) -> list[dict[str, float]]:
     import torch
     from stable_baselines3 import SAC, HerReplayBuffer
 
-    from cdi_rl.agent import feature_dim, sac_kwargs
+    from cdi_rl.agent import sac_kwargs
     from cdi_rl.experiments.methods import read_eval_csv
-    from cdi_rl.task import make_task, make_task_env, task_machine
     from cdi_rl.train import write_toml
     from cdi_rl.train_callbacks import EvalCallback
 
@@ -128,15 +127,7 @@ def train_her(config: TrainConfig, out: str | Path) -> list[dict[str, float]]:
     out.mkdir(parents=True, exist_ok=True)
     if config.sac.torch_threads:
         torch.set_num_threads(config.sac.torch_threads)
-    task = make_task(config.task)
-    rm = task_machine(task, config.rewards)
-    reward = config.rewards.checkpoint + config.rewards.goal
-    record = out / "transitions.jsonl" if config.task.record else None
-    dead = config.rewards.terminate_on_dead
-    inner = make_task_env(task, rm, terminate_on_dead=dead, record=record)
-    env = GoalTaskEnv(inner, task.goal, feature_dim(inner, rm), reward)
-    eval_inner = make_task_env(task, rm, terminate_on_dead=dead)
-    eval_env = GoalTaskEnv(eval_inner, task.goal, feature_dim(eval_inner, rm), reward)
+    rm, env, eval_env = _goal_envs(config, out / "transitions.jsonl")
     write_toml(config_to_dict(config), out / "config.toml")
     kwargs = sac_kwargs(config)
     kwargs["learning_starts"] = max(config.sac.learning_starts, config.task.horizon)
@@ -154,11 +145,23 @@ def train_her(config: TrainConfig, out: str | Path) -> list[dict[str, float]]:
         env.close()
     model.save(out / "final_model.zip", exclude=["replay_buffer_kwargs"])
     last = evaluator.last or {"success_rate": 0.0}
-    summary = {
-        "method": "her",
-        "novelty": config.task.novelty,
-        "steps": model.num_timesteps,
-        "success_rate": last["success_rate"],
-    }
+    summary = {"method": "her", "novelty": config.task.novelty, "steps": model.num_timesteps,
+               "success_rate": last["success_rate"]}  # fmt: skip
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     return read_eval_csv(out / "eval.csv")
+
+
+def _goal_envs(config: TrainConfig, record: Path) -> tuple[Any, GoalTaskEnv, GoalTaskEnv]:
+    """Return the goal machine, the training env (recording when asked) and the eval env."""
+    from cdi_rl.agent import feature_dim
+    from cdi_rl.task import make_task, make_task_env, task_machine
+
+    task = make_task(config.task)
+    rm = task_machine(task, config.rewards)
+    reward = config.rewards.checkpoint + config.rewards.goal
+    dead = config.rewards.terminate_on_dead
+    envs = []
+    for sink in (record if config.task.record else None, None):
+        inner = make_task_env(task, rm, terminate_on_dead=dead, record=sink)
+        envs.append(GoalTaskEnv(inner, task.goal, feature_dim(inner, rm), reward))
+    return rm, envs[0], envs[1]
