@@ -29,8 +29,16 @@ from fractions import Fraction
 
 from cdi_plan.domain import Domain, Operator, Signature, ground
 from cdi_plan.exceptions import InputError, LearningError
+from cdi_plan.hypotheses import (
+    Hypothesis,
+    candidate_literals,
+    ground_atoms,
+    hypothesis_operator,
+    literal_holds,
+    literal_name,
+)
 from cdi_plan.learn import LearnerConfig, OperatorLearner, constrain
-from cdi_plan.model import Atom, Number, Transition, is_variable
+from cdi_plan.model import Atom, Number, State, Transition, is_variable
 from cdi_plan.pddl_build import NameMap, domain_to_text
 from cdi_plan.pruning import effect_matches, equivalent, prune, shape
 
@@ -54,6 +62,11 @@ class ImaginaryConfig:
     name: str | None = None
     """The domain name (default: the known domain's, so its problems plan in ``sigma_im`` as
     they are)."""
+    hypotheses: bool = True
+    """For a known grounding that failed in a recorded state, offer the imagined repairs of
+    :mod:`cdi_plan.hypotheses` (the grounding with one more precondition that was false there)."""
+    hypothesis_cost: int = 1
+    """What an untested hypothesis costs on top of its operator."""
 
 
 def _cost(op: Operator) -> Fraction:
@@ -86,6 +99,9 @@ class ImaginaryDomain:
         self._learner.declare_objects(self.object_types)
         self._known_arity = {s.name: s.arity for s in known.predicates}
         self._failures: dict[Atom, int] = {}  # known grounding -> step of its last failure
+        self._failure_states: dict[Atom, frozenset[Atom]] = {}  # -> facts where it failed
+        self._resolutions: dict[Atom, frozenset[Atom]] = {}  # -> facts where it then worked
+        self._origins: dict[str, str] = {}
         self._learned_failures: dict[Atom, int] = {}  # the same for learned operators
         self._achieved: dict[tuple[frozenset[Atom], frozenset[Atom]], int] = {}  # -> last step
         self._step = 0
@@ -102,17 +118,22 @@ class ImaginaryDomain:
         self._domain = None
         self.version += 1
 
-    def fail(self, action: Atom) -> None:
+    def fail(self, action: Atom, state: State | None = None) -> None:
         """Record that the grounding ``action`` of a known or learned operator failed.
 
         A known operator is constrained (see the module documentation); a learned one gets the
-        grounding excluded until a later transition achieves its effects.
+        grounding excluded until a later transition achieves its effects. With the failure
+        state ``state`` (``s_f``) of a known grounding, ``sigma_im`` also offers the imagined
+        repairs of :mod:`cdi_plan.hypotheses` until a transition achieves its effects.
 
         :raises LearningError: ``sigma_im`` has no operator of that name and arity.
         """
         self._step += 1
         if action.name in self.known_names:
             constrain(self.known, action, self.object_types)  # validates; rebuilt later
+            if state is not None:
+                self._failure_states[action] = state.facts
+                self._resolutions.pop(action, None)
             previous = self._failures.get(action)
             self._failures[action] = self._step
             if previous is not None and all(w < previous for w in self._achieved.values()):
@@ -147,6 +168,7 @@ class ImaginaryDomain:
                         f"predicate {atom.name!r} takes {arity}"
                     )
         before = self._learner.transitions - self._learner.unchanged
+        self._resolve(transition)
         self._learner.add(transition)
         self._step += 1
         effect = (transition.added, transition.deleted)
@@ -156,6 +178,17 @@ class ImaginaryDomain:
                 self._changed()  # it may lift a carried exclusion
         if self._learner.transitions - self._learner.unchanged != before:
             self._changed()
+
+    def _resolve(self, t: Transition) -> None:
+        """Mark the recorded failures whose effects ``t`` achieves from a state that allows them."""
+        for action in self._failure_states:
+            if action in self._resolutions:
+                continue
+            op = self.known.operator(action.name)
+            add, delete = self._ground_effect(op, action.args)
+            if add <= t.added and delete <= t.deleted and op.applicable(t.state, action.args):
+                self._resolutions[action] = t.state.facts
+                self._changed()
 
     def observe_all(self, transitions: Iterable[Transition]) -> None:
         """Add several transitions."""
@@ -180,6 +213,15 @@ class ImaginaryDomain:
     def failures(self) -> tuple[Atom, ...]:
         """Return the failed groundings of known operators, in order of first failure."""
         return tuple(self._failures)
+
+    def origin(self, name: str) -> str:
+        """Return the known operator that ``name`` stands for (itself unless a hypothesis)."""
+        self.domain()
+        return self._origins.get(name, name)
+
+    def hypotheses(self) -> tuple[Hypothesis, ...]:
+        """Return the repairs ``sigma_im`` offers now (see :mod:`cdi_plan.hypotheses`)."""
+        return tuple(h for h, _ in self._hypotheses(self._constrained_known()))
 
     def domain(self) -> Domain:
         """Return the current ``sigma_im``."""
@@ -274,15 +316,56 @@ class ImaginaryDomain:
         operators = [self._scaled(op) for op in operators]
         if self.config.prune:
             operators = list(prune(operators, keep_first=len(known.operators)))
+        constants = dict(_merge_pairs(known.constants, learned_domain.constants))
+        self._origins = {}
+        for hyp, op in self._hypotheses(known):
+            if any(o.name == op.name for o in operators):
+                continue
+            operators.append(self._scaled(op))
+            self._origins[op.name] = hyp.action.name
+            for obj in op.constants():
+                constants.setdefault(obj, self.object_types.get(obj, "object"))
         operators.sort(key=lambda o: o.name)  # canonical: the order PDDL printing uses
         return Domain(
             self.config.name or self.known.name,
             _merge_pairs(known.types, learned_domain.types),
             _merge_signatures(known.predicates, learned_domain.predicates),
             _merge_signatures(known.functions, learned_domain.functions),
-            _merge_pairs(known.constants, learned_domain.constants),
+            tuple(sorted(constants.items())),
             tuple(operators),
         )
+
+    def _hypotheses(self, known: Domain) -> list[tuple[Hypothesis, Operator]]:
+        """Return the hypotheses of the recorded failures with their operators.
+
+        Before a failure is resolved: every candidate literal some learned operator achieves;
+        after: the candidates that held where the grounding then worked (confirmed, at the
+        operator's own cost).
+        """
+        if not self.config.hypotheses or not self._failure_states:
+            return []
+        learned = self._learned(known)
+        reach = {(a.name, True) for op in learned for a in op.add}
+        reach |= {(a.name, False) for op in learned for a in op.delete - op.add}
+        vocabulary = list(ground_atoms(self.known, self.object_types))
+        out: list[tuple[Hypothesis, Operator]] = []
+        for action, failure in self._failure_states.items():
+            op = self.known.operator(action.name)
+            resolved = self._resolutions.get(action)
+            if resolved is not None:
+                reach_all = {(a.name, v) for a in vocabulary for v in (True, False)}
+                literals = candidate_literals(op, action, failure, vocabulary, reach_all)
+                literals = [lit for lit in literals if literal_holds(lit, resolved)]
+            else:
+                literals = candidate_literals(op, action, failure, vocabulary, reach)
+            for literal in literals:
+                hyp = Hypothesis(action, literal, confirmed=resolved is not None)
+                extra = 0 if hyp.confirmed else self.config.hypothesis_cost
+                name = f"{op.name}-if-{literal_name(literal)}"
+                out.append(
+                    (hyp, hypothesis_operator(op, action, literal, name=name, extra_cost=extra))
+                )
+        return out
 
     def _scaled(self, op: Operator) -> Operator:
         factor = self._factors.get(op.name)
