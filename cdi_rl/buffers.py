@@ -73,6 +73,11 @@ class MachineReplayBuffer(ReplayBuffer):
     :param feature_dim: how many leading observation entries are the env's own features (the
         rest is the machine one-hot, ``rm.n_states`` entries).
     :param icm_updates: update the ICM on each sampled batch (``False``: frozen ICM).
+    :param slots: the width of the machine one-hot (default ``rm.n_states``), for a machine
+        that :meth:`set_rewards` replaces as learning goes on. Transitions whose ``info`` carries
+        ``symbolic_state`` (``RewardMachineWrapper(..., slots=...)``) are stored by symbolic
+        state, so that any later machine labels them; those stored under an older machine
+        (``rm_version``) are replayed from a uniform live state of the current one.
     """
 
     def __init__(
@@ -89,6 +94,7 @@ class MachineReplayBuffer(ReplayBuffer):
         curiosity: Curiosity | None = None,
         feature_dim: int,
         icm_updates: bool = True,
+        slots: int | None = None,
     ) -> None:
         if optimize_memory_usage:
             raise ValueError("MachineReplayBuffer does not support optimize_memory_usage")
@@ -101,12 +107,17 @@ class MachineReplayBuffer(ReplayBuffer):
             optimize_memory_usage=False,
             handle_timeout_termination=handle_timeout_termination,
         )
-        n_states = rewards.rm.n_states
+        n_states = rewards.rm.n_states if slots is None else slots
         if self.obs_shape != (feature_dim + n_states,):
             raise ValueError(
                 f"observations of shape {self.obs_shape} are not {feature_dim} features "
                 f"plus a one-hot of {n_states} machine states"
             )
+        self.slots = n_states
+        self.version = 0
+        self._state_ids: dict[frozenset[Any], int] = {}
+        self._states: list[Any] = []
+        self._mask_table = np.zeros(0, dtype=np.int64)
         if curiosity is None and rewards.config.combine != "extrinsic":
             raise ValueError(f"combine = {rewards.config.combine!r} needs a Curiosity")
         self.rewards_spec = rewards
@@ -119,6 +130,8 @@ class MachineReplayBuffer(ReplayBuffer):
         self.machine_states = np.zeros(shape, dtype=np.int64)
         self.next_machine_states = np.zeros(shape, dtype=np.int64)
         self.label_masks = np.zeros(shape, dtype=np.int64)
+        self.state_ids = np.full(shape, -1, dtype=np.int64)
+        self.versions = np.zeros(shape, dtype=np.int64)
         self.env_terminated = np.zeros(shape, dtype=bool)
 
     # -- storing ----------------------------------------------------------------------------
@@ -140,7 +153,17 @@ class MachineReplayBuffer(ReplayBuffer):
                 raise KeyError("infos lack 'rm_label_bits': wrap the env in RewardMachineWrapper")
             self.machine_states[pos, i] = int(info["rm_state"])
             self.next_machine_states[pos, i] = int(info["rm_next_state"])
-            self.label_masks[pos, i] = int(rm.masks(info["rm_label_bits"][None, :])[0])
+            symbolic = info.get("symbolic_state")
+            if symbolic is None:
+                self.label_masks[pos, i] = int(rm.masks(info["rm_label_bits"][None, :])[0])
+            else:  # labelled at sample time, by whichever machine is current then
+                key = symbolic.facts
+                sid = self._state_ids.get(key)
+                if sid is None:
+                    sid = self._state_ids[key] = len(self._states)
+                    self._states.append(symbolic)
+                self.state_ids[pos, i] = sid
+            self.versions[pos, i] = int(info.get("rm_version", self.version))
             terminal = int(info["rm_next_state"]) in rm.terminal
             fallback = bool(done[i]) and not terminal and not info.get("TimeLimit.truncated")
             self.env_terminated[pos, i] = bool(info.get("env_terminated", fallback))
@@ -157,7 +180,15 @@ class MachineReplayBuffer(ReplayBuffer):
         masks = self.label_masks[batch_inds, env_indices]
         env_done = self.env_terminated[batch_inds, env_indices]
         spec = self.rewards_spec
+        ids = self.state_ids[batch_inds, env_indices]
+        if self._states:
+            table = self._masks()
+            masks = np.where(ids >= 0, table[np.maximum(ids, 0)], masks)
+        stale = self.versions[batch_inds, env_indices] != self.version
         states = spec.relabel(states)
+        if stale.any() and len(spec.live):
+            states = states.copy()
+            states[stale] = spec.live[np.random.randint(0, len(spec.live), int(stale.sum()))]
         next_states, machine = spec.step(states, masks)
         self._write_one_hot(obs, states)
         self._write_one_hot(next_obs, next_states)
@@ -182,6 +213,23 @@ class MachineReplayBuffer(ReplayBuffer):
             self._normalize_reward(reward.astype(np.float32).reshape(-1, 1), env),
         )
         return ReplayBufferSamples(*(self.to_torch(np.asarray(d)) for d in data))
+
+    def set_rewards(self, rewards: SampleRewards) -> None:
+        """Replace the machine (and its reward computation) for the samples from now on."""
+        if rewards.rm.n_states > self.slots:
+            raise ValueError(f"{rewards.rm.n_states} machine states do not fit {self.slots} slots")
+        self.rewards_spec = rewards
+        self.version += 1
+        self._mask_table = np.zeros(0, dtype=np.int64)
+
+    def _masks(self) -> np.ndarray:
+        """Return the current machine's label mask of every stored symbolic state."""
+        known = len(self._mask_table)
+        if known < len(self._states):
+            labels = self.rewards_spec.rm.labels
+            new = [labels.mask(s) for s in self._states[known:]]
+            self._mask_table = np.concatenate([self._mask_table, np.array(new, dtype=np.int64)])
+        return self._mask_table
 
     def _write_one_hot(self, obs: np.ndarray, states: np.ndarray) -> None:
         obs[:, self.feature_dim :] = 0.0

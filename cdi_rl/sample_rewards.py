@@ -34,28 +34,42 @@ class DenseWaypoints:
     """Where the gripper must go for each checkpoint, for the dense potential.
 
     :ivar points: ``(n_checkpoints, k)``: waypoint ``j`` is where checkpoint ``j`` (0-based)
-        was reached in a demonstration or an imagined trace.
+        was reached in a demonstration or an imagined trace; a row of NaN is a checkpoint never
+        reached yet (its leg's ``δ`` is the constant 1: no dense signal).
     :ivar legs: ``(n_checkpoints,)``: the length of the leg that ends at waypoint ``j`` (the
         normaliser ``d_max`` of that leg), positive.
     :ivar index: the observation entries holding the gripper's position (``k`` of them).
+    :ivar frames: per checkpoint, the ``k`` observation entries its waypoint is measured in
+        (e.g. the gripper's position, or its offset to the can); ``None``: ``index`` for all.
     """
 
     points: np.ndarray
     legs: np.ndarray
     index: tuple[int, ...] = (0, 1, 2)
+    frames: tuple[tuple[int, ...], ...] | None = None
 
     def __post_init__(self) -> None:
         if self.points.ndim != 2 or self.points.shape[1] != len(self.index):
             raise ValueError("points must have one row per checkpoint and one column per index")
         if self.legs.shape != (len(self.points),) or not np.all(self.legs > 0):
             raise ValueError("legs must hold one positive length per checkpoint")
+        if self.frames is not None and (
+            len(self.frames) != len(self.points)
+            or any(len(f) != len(self.index) for f in self.frames)
+        ):
+            raise ValueError("frames must hold one index tuple of len(index) per checkpoint")
 
     def fraction(self, obs: np.ndarray, checkpoint: np.ndarray) -> np.ndarray:
         """Return ``δ = ‖p(s) - w_j‖ / leg_j`` per row, clipped to ``[0, 2]``."""
         j = np.clip(checkpoint, 0, len(self.points) - 1)
-        pos = obs[:, list(self.index)]
+        if self.frames is None:
+            pos = obs[:, list(self.index)]
+        else:
+            cols = np.asarray(self.frames, dtype=np.int64)[j]
+            pos = obs[np.arange(len(obs))[:, None], cols]
         dist = np.linalg.norm(pos - self.points[j], axis=1)
-        return np.asarray(np.clip(dist / self.legs[j], 0.0, 2.0), dtype=np.float64)
+        frac = np.clip(dist / self.legs[j], 0.0, 2.0)
+        return np.asarray(np.where(np.isnan(frac), 1.0, frac), dtype=np.float64)
 
 
 @dataclass(slots=True)

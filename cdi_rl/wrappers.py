@@ -42,6 +42,11 @@ class RewardMachineWrapper(gym.Wrapper[Any, Any, Any, Any]):
     :param shaping: potential-based shaping over machine states, or ``None``.
     :param env_reward_scale: weight of the environment's own reward (0: ignore it).
     :param terminate_on_dead: end the episode in a dead machine state.
+    :param slots: the width of the one-hot (default ``rm.n_states``); a wider one lets
+        :meth:`set_machine` install a bigger machine later without changing the observation
+        space (what a learner that re-plans needs). ``info`` then also carries
+        ``symbolic_state`` (the detector's state) and ``rm_version`` (how many machines were
+        installed before the current one).
     """
 
     def __init__(
@@ -53,10 +58,15 @@ class RewardMachineWrapper(gym.Wrapper[Any, Any, Any, Any]):
         shaping: PotentialShaping | None = None,
         env_reward_scale: float = 0.0,
         terminate_on_dead: bool = True,
+        slots: int | None = None,
     ) -> None:
         super().__init__(env)
         if shaping is not None and len(shaping.potential) != rm.n_states:
             raise ValueError("the shaping has a potential per state of another machine")
+        self.slots = rm.n_states if slots is None else slots
+        if self.slots < rm.n_states:
+            raise ValueError(f"{rm.n_states} machine states do not fit in {self.slots} slots")
+        self.version = 0
         self.rm = rm
         self.detector = detector
         self.shaping = shaping
@@ -64,10 +74,24 @@ class RewardMachineWrapper(gym.Wrapper[Any, Any, Any, Any]):
         self.terminate_on_dead = terminate_on_dead
         self.machine_state = rm.initial
         self._dead = rm.dead
-        self.observation_space = _augmented_space(env.observation_space, rm.n_states)
+        self.observation_space = _augmented_space(env.observation_space, self.slots)
         vocabulary = getattr(detector, "vocabulary", None)
         if vocabulary is not None:
             rm.labels.check_vocabulary(vocabulary)
+
+    def set_machine(self, rm: RewardMachine) -> None:
+        """Install another machine (between episodes: it starts in its initial state).
+
+        :raises ValueError: it has more states than the one-hot has slots, or there is a
+            shaping (its potentials belong to the old machine).
+        """
+        if rm.n_states > self.slots:
+            raise ValueError(f"{rm.n_states} machine states do not fit in {self.slots} slots")
+        if self.shaping is not None:
+            raise ValueError("set_machine does not support a shaping: pass shaping=None")
+        self.rm, self._dead = rm, rm.dead
+        self.machine_state = rm.initial
+        self.version += 1
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -103,10 +127,14 @@ class RewardMachineWrapper(gym.Wrapper[Any, Any, Any, Any]):
             "rm_accepting": accepting,
             "env_reward": env_reward,
         }
+        if self.slots != self.rm.n_states or self.version:
+            info["symbolic_state"] = symbolic
+            info["rm_version"] = self.version
         return self._observe(obs), float(reward), terminated, bool(truncated), info
 
     def _observe(self, obs: Any) -> Any:
-        one_hot = self.rm.one_hot(self.machine_state)
+        one_hot = np.zeros(self.slots, dtype=np.float32)
+        one_hot[: self.rm.n_states] = self.rm.one_hot(self.machine_state)
         if isinstance(self.observation_space, spaces.Dict):
             return {**obs, "rm_state": one_hot}
         space = self.observation_space

@@ -46,6 +46,8 @@ class Executor:
     :ivar termination: ``beta``, true once the executor has achieved its goal.
     :ivar budget: the most environment steps one run may take.
     :ivar action: the grounded action it executes, when it stands for one.
+    :ivar start: called before each run, for a policy with memory (e.g. a learned one that
+        tracks its reward machine); ``None`` for stateless policies.
     """
 
     name: str
@@ -54,6 +56,7 @@ class Executor:
     termination: Callable[[State], bool]
     budget: int = 60
     action: Atom | None = None
+    start: Callable[[], None] | None = None
 
     @classmethod
     def for_operator(cls, op: GroundOperator, policy: Policy, budget: int = 60) -> Executor:
@@ -103,6 +106,8 @@ def execute(
     start = state = detector(obs)
     if not executor.initiation(state):
         return ExecutionResult(executor.name, "not_applicable", 0, start, state, obs, snapshot=snap)
+    if executor.start is not None:
+        executor.start()
     steps = 0
     terminated = truncated = False
     status: Status = "success"

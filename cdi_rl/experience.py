@@ -1,0 +1,207 @@
+"""The symbolic experience ``T_k`` of a learner, and the waypoints it offers a dense potential.
+
+:class:`Experience` is a Gymnasium wrapper that watches the detector's boolean facts: each time
+they change it closes a *segment*, an unlabelled :class:`~cdi_plan.model.Transition` from the
+state where the previous segment ended (with the steps taken as ``cost``, as
+:class:`~cdi_rl.envs.TransitionRecorder` writes them), and notes where the agent was when it
+entered the new state (*entries*). Episodes are handed over whole: :meth:`Experience.pop`
+returns the episodes finished since the last call (a vectorised env resets before a callback
+sees the end of an episode, so the wrapper keeps them).
+
+:class:`Waypoints` turns entries into the waypoints of a plan's checkpoints: for a checkpoint
+(atoms added and deleted by a plan step), the mean position of the entries into states where
+it holds from states where it did not, in the *frame* where those entries are the most tightly
+clustered (the gripper's position, or its offset to the can: reaching a can that moves is a
+point in the can's frame). A checkpoint never entered has no waypoint (NaN).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+
+from cdi_plan.model import Atom, State, Transition
+
+__all__ = ["DEFAULT_FRAMES", "Entry", "Episode", "Experience", "Waypoints"]
+
+DEFAULT_FRAMES: Mapping[str, tuple[int, ...]] = {"gripper": (0, 1, 2), "can": (8, 9, 10)}
+"""Observation entries of the frames of the pick-and-place layout (``docs/worlds.md``): the
+gripper's position and the can minus the gripper."""
+
+
+@dataclass(frozen=True, slots=True)
+class Entry:
+    """The agent entered ``facts`` from ``previous`` with observation ``obs``."""
+
+    previous: frozenset[Atom]
+    facts: frozenset[Atom]
+    obs: np.ndarray = field(repr=False, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class Episode:
+    """One finished episode: its segments, the states it passed through, the steps each took.
+
+    :ivar transitions: the segments, in order.
+    :ivar states: the boolean states at the segment boundaries (the first is the start).
+    :ivar times: the step at which each of ``states`` was entered.
+    :ivar steps: the episode's length.
+    """
+
+    transitions: tuple[Transition, ...]
+    states: tuple[frozenset[Atom], ...]
+    times: tuple[int, ...]
+    steps: int
+
+
+class Experience(gym.Wrapper[Any, Any, Any, Any]):
+    """Record segments and entries of the wrapped env (see the module docstring).
+
+    :param env: the env (observations in the layout ``frames`` index).
+    :param detector: observation -> symbolic state (only its facts are used).
+    :param max_entries: entries kept (the oldest are dropped beyond it).
+    :param episode_prefix: episode ids of the transitions are this prefix and a counter.
+    """
+
+    def __init__(
+        self,
+        env: gym.Env[Any, Any],
+        detector: Any,
+        *,
+        max_entries: int = 20_000,
+        episode_prefix: str = "",
+    ) -> None:
+        super().__init__(env)
+        self.detector = detector
+        self.max_entries = max_entries
+        self.prefix = episode_prefix
+        self.entries: list[Entry] = []
+        self.episodes = 0
+        self._finished: list[Episode] = []
+        self._open: tuple[list[Transition], list[frozenset[Atom]], list[int]] | None = None
+        self._facts: frozenset[Atom] = frozenset()
+        self._t = 0
+        self._since = 0
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        """Close the current episode and start another."""
+        self._close()
+        obs, info = self.env.reset(seed=seed, options=options)
+        self._facts = self.detector(obs).facts
+        self._open = ([], [self._facts], [0])
+        self._t = self._since = 0
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        """Step; close a segment when the facts change."""
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self._t += 1
+        self._since += 1
+        facts = self.detector(obs).facts
+        if facts != self._facts and self._open is not None:
+            transitions, states, times = self._open
+            transitions.append(
+                Transition(
+                    State(self._facts),
+                    State(facts),
+                    cost=self._since,
+                    episode=f"{self.prefix}{self.episodes}",
+                )
+            )
+            states.append(facts)
+            times.append(self._t)
+            self.entries.append(Entry(self._facts, facts, np.asarray(obs, dtype=np.float64)))
+            if len(self.entries) > self.max_entries:
+                del self.entries[: len(self.entries) - self.max_entries]
+            self._facts, self._since = facts, 0
+        return obs, reward, terminated, truncated, info
+
+    def _close(self) -> None:
+        if self._open is None:
+            return
+        transitions, states, times = self._open
+        self._finished.append(Episode(tuple(transitions), tuple(states), tuple(times), self._t))
+        self._open = None
+        self.episodes += 1
+
+    def pop(self, *, close: bool = False) -> list[Episode]:
+        """Return the episodes finished since the last call (``close``: the current one too)."""
+        if close:
+            self._close()
+        out, self._finished = self._finished, []
+        return out
+
+
+@dataclass(slots=True)
+class Waypoints:
+    """Waypoints of checkpoints from entries (see the module docstring).
+
+    :param frames: frame name -> observation entries (all of the same length).
+    """
+
+    frames: Mapping[str, tuple[int, ...]] = field(default_factory=lambda: dict(DEFAULT_FRAMES))
+
+    def waypoint(
+        self, entries: Sequence[Entry], add: frozenset[Atom], delete: frozenset[Atom]
+    ) -> tuple[str, np.ndarray] | None:
+        """Return ``(frame, point)`` of the checkpoint that adds ``add`` and deletes ``delete``.
+
+        ``None`` when no entry reached it.
+        """
+
+        def holds(facts: frozenset[Atom]) -> bool:
+            return add <= facts and not (delete & facts)
+
+        hits = [e.obs for e in entries if holds(e.facts) and not holds(e.previous)]
+        if not hits:
+            return None
+        obs = np.vstack(hits)
+        best: tuple[float, str, np.ndarray] | None = None
+        for name, cols in self.frames.items():
+            pts = obs[:, list(cols)]
+            if not np.any(pts):
+                continue  # e.g. the can's frame in the dark
+            centre = pts.mean(axis=0)
+            spread = float(np.linalg.norm(pts - centre, axis=1).mean())
+            if best is None or spread < best[0] - 1e-9:
+                best = (spread, name, centre)
+        if best is None:
+            return None
+        return best[1], best[2]
+
+    def for_steps(
+        self,
+        entries: Sequence[Entry],
+        steps: Iterable[tuple[frozenset[Atom], frozenset[Atom]]],
+        origin: np.ndarray,
+        min_leg: float = 0.05,
+    ) -> tuple[np.ndarray, np.ndarray, tuple[tuple[int, ...], ...]]:
+        """Return points, leg lengths and frame columns for a plan's checkpoints, in order.
+
+        A checkpoint without a waypoint gets a NaN point and a leg of 1; a leg's length is
+        measured from the previous waypoint in the same frame (or from ``origin``, the start
+        observation), at least ``min_leg``.
+        """
+        names = list(self.frames)
+        default = self.frames[names[0]]
+        points, legs, cols = [], [], []
+        previous: dict[str, np.ndarray] = {n: origin[list(c)] for n, c in self.frames.items()}
+        for add, delete in steps:
+            found = self.waypoint(entries, add, delete)
+            if found is None:
+                points.append(np.full(len(default), np.nan))
+                legs.append(1.0)
+                cols.append(tuple(default))
+                continue
+            name, point = found
+            points.append(point)
+            legs.append(max(float(np.linalg.norm(point - previous[name])), min_leg))
+            cols.append(tuple(self.frames[name]))
+            previous[name] = point
+        return np.array(points, dtype=np.float64), np.array(legs), tuple(cols)

@@ -1,0 +1,125 @@
+"""T_k and waypoints: segments, entries, frames; buffers and wrappers that change machines."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from gymnasium import spaces
+
+from cdi_plan.model import State, parse_atom
+from cdi_rl.buffers import MachineReplayBuffer
+from cdi_rl.configs import RewardsConfig
+from cdi_rl.envs import Detector, make_world, run_plan
+from cdi_rl.envs.detector import DetectorConfig
+from cdi_rl.envs.oracles import base_plan, oracle_plan
+from cdi_rl.experience import Entry, Experience, Waypoints
+from cdi_rl.reward_machine import RewardMachine
+from cdi_rl.sample_rewards import DenseWaypoints, SampleRewards
+from cdi_rl.wrappers import RewardMachineWrapper
+
+FACTS = Detector(config=DetectorConfig(fluents=False))
+
+
+def test_segments_chain_and_costs_add_up() -> None:
+    env = Experience(make_world("tabletop", "base").unwrapped, FACTS)
+    result = run_plan(env, base_plan(), FACTS, seed=3)
+    (episode,) = env.pop(close=True)
+    assert result.success
+    assert episode.steps == result.steps
+    assert sum(t.cost for t in episode.transitions) == episode.times[-1]  # type: ignore[misc]
+    for a, b in zip(episode.transitions, episode.transitions[1:], strict=False):
+        assert a.next_state == b.state  # segments chain
+    assert all(t.added or t.deleted for t in episode.transitions)
+    assert not any(t.state.fluents for t in episode.transitions)  # facts only
+    assert len(env.entries) == len(episode.transitions)
+
+
+def test_waypoint_of_the_lock_is_where_the_oracle_unlocked() -> None:
+    env = Experience(make_world("tabletop", "locked").unwrapped, FACTS)
+    run_plan(env, oracle_plan("locked"), FACTS, seed=0)
+    lock = parse_atom("locked(door)")
+    found = Waypoints().waypoint(env.entries, frozenset(), frozenset({lock}))
+    assert found is not None
+    frame, point = found
+    obs, _ = env.reset(seed=0)
+    zone = obs[33:36]  # lock_zone centre
+    assert frame == "gripper"
+    assert np.max(np.abs(point - zone)) <= 0.031 + 1e-6  # on the zone's surface
+    assert Waypoints().waypoint(env.entries, frozenset({parse_atom("open(door)")}) | {lock},
+                                frozenset()) is None  # fmt: skip
+
+
+def test_waypoint_picks_the_tightest_frame() -> None:
+    near = parse_atom("near(gripper,can)")
+    rng = np.random.default_rng(0)
+    entries = []
+    for _ in range(5):
+        obs = np.zeros(40)
+        obs[0:3] = rng.uniform(-0.3, 0.3, 3)  # the can is somewhere else each time
+        obs[8:11] = (0.0, 0.0, -0.01)  # but always right under the gripper
+        entries.append(Entry(frozenset(), frozenset({near}), obs))
+    frame, point = Waypoints().waypoint(entries, frozenset({near}), frozenset())  # type: ignore[misc]
+    assert frame == "can"
+    np.testing.assert_allclose(point, [0.0, 0.0, -0.01])
+    pts, legs, cols = Waypoints().for_steps(entries, [(frozenset({near}), frozenset()),
+                                                      (frozenset({parse_atom("p")}), frozenset())],
+                                            np.zeros(40))  # fmt: skip
+    assert cols[0] == (8, 9, 10) and np.isnan(pts[1]).all() and legs[1] == 1.0
+
+
+def test_dense_fraction_is_constant_without_a_waypoint_and_per_frame() -> None:
+    points = np.array([[0.0, 0.0, 0.0], [np.nan] * 3])
+    dense = DenseWaypoints(points, np.array([1.0, 1.0]), (0, 1, 2), ((3, 4, 5), (0, 1, 2)))
+    obs = np.zeros((2, 6))
+    obs[:, 3] = 0.5
+    np.testing.assert_allclose(dense.fraction(obs, np.array([0, 1])), [0.5, 1.0])
+
+
+def chain(*names: str) -> RewardMachine:
+    trace = [State(frozenset())]
+    for n in names:
+        trace.append(State(trace[-1].facts | {parse_atom(n)}))
+    return RewardMachine.from_plan(trace, numeric="none", invariant="none")
+
+
+def test_buffer_relabels_stored_states_with_a_new_machine() -> None:
+    slots = 5
+    first, second = chain("p"), chain("q", "p")
+    cfg = RewardsConfig(combine="extrinsic", curiosity=False, crm=False, shaping="none")
+    obs_space = spaces.Box(-1.0, 1.0, (2 + slots,), np.float32)
+    buf = MachineReplayBuffer(
+        16, obs_space, spaces.Box(-1.0, 1.0, (1,), np.float32), "cpu",
+        rewards=SampleRewards(first, cfg, 0.9), feature_dim=2, slots=slots,
+    )  # fmt: skip
+    q = State(frozenset({parse_atom("q")}))
+    info = {"rm_state": 0, "rm_next_state": 0, "rm_label_bits": np.zeros(1, bool),
+            "symbolic_state": q, "rm_version": 0}  # fmt: skip
+    o = np.zeros((1, 2 + slots), np.float32)
+    buf.add(o, o, np.zeros((1, 1)), np.zeros(1), np.zeros(1), [info])
+    assert buf._get_samples(np.array([0])).rewards.item() == 0.0  # q means nothing to "p"
+    buf.set_rewards(SampleRewards(second, cfg, 0.9))
+    # stored under machine 0, replayed from the new machine's live state 0 (the only one that
+    # q moves on from): q is the new machine's first checkpoint
+    for _ in range(5):
+        sample = buf._get_samples(np.array([0]))
+        u = int(np.argmax(sample.observations.numpy()[0, 2:]))
+        expected = 1.0 if u == 0 else 0.0
+        assert sample.rewards.item() == expected
+    with pytest.raises(ValueError, match="slots"):
+        buf.set_rewards(SampleRewards(chain("a", "b", "c", "d", "e"), cfg, 0.9))
+
+
+def test_wrapper_keeps_its_observation_space_when_the_machine_changes() -> None:
+    env = RewardMachineWrapper(
+        make_world("tabletop", "base"), chain("p"), lambda o, i: FACTS(o), slots=6
+    )
+    space = env.observation_space
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (46,) and obs[40] == 1.0
+    env.set_machine(chain("q", "p"))
+    assert env.observation_space == space
+    obs, _ = env.reset(seed=0)
+    _, _, _, _, info = env.step(np.zeros(4))
+    assert info["rm_version"] == 1 and isinstance(info["symbolic_state"], State)
+    with pytest.raises(ValueError, match="slots"):
+        env.set_machine(chain("a", "b", "c", "d", "e", "f"))
