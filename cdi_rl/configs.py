@@ -22,6 +22,7 @@ from cdi_plan.exceptions import InputError
 
 __all__ = [
     "METHODS",
+    "CDIConfig",
     "EvalConfig",
     "ICMConfig",
     "Method",
@@ -205,6 +206,45 @@ class EvalConfig:
 
 
 @dataclass(frozen=True, slots=True)
+class CDIConfig:
+    """Curiosity-Driven Imagination (``cdi-adapt``; ``cdi-train`` ignores this section)."""
+
+    eta: float = 0.8
+    """Success rate of the deterministic policy (``[eval]``) at which the operator is
+    abstracted and learning stops."""
+    theta: float = 1.05
+    """The cost rule's factor ``θ``."""
+    window: int = 5
+    """The cost rule's window ``T_e`` (episodes)."""
+    replan_base: float = 2.0
+    """``f_p``: re-plan at episodes ``0, s, s·b, s·b², ...`` (``b`` this ratio) ..."""
+    replan_scale: float = 1.0
+    """... with ``s`` this first episode."""
+    replan_on_change: int = 10
+    """Also re-plan when ``sigma_im`` changed and this many episodes passed since the last
+    plan (0: only on the schedule)."""
+    slots: int = 10
+    """Width of the machine one-hot: the longest imagined plan used has ``slots - 2`` steps."""
+    hypotheses: bool = True
+    """Offer the failed operator's imagined repairs (``cdi_plan.hypotheses``)."""
+    prior_episodes: int = 3
+    """Episodes of the base plan in the base world recorded as prior experience (``T_k``)."""
+    planner: str = "enhsp"
+    """The unified-planning engine of the imaginary plans."""
+    planner_timeout: float = 30.0
+    """Seconds per imaginary plan."""
+    adapt_episodes: int = 20
+    """Episodes of the discovered executor's policy checked before it is kept (hybrid run)."""
+
+    def __post_init__(self) -> None:
+        _check(0.0 < self.eta <= 1.0, "cdi.eta must lie in (0, 1]")
+        _check(self.theta > 0 and self.window > 0, "cdi.theta and cdi.window must be > 0")
+        _check(self.replan_base > 1 and self.replan_scale > 0, "cdi.replan_base must be > 1")
+        _check(self.slots >= 3, "cdi.slots must be at least 3")
+        _check(self.prior_episodes >= 0 and self.replan_on_change >= 0, "negative count")
+
+
+@dataclass(frozen=True, slots=True)
 class TrainConfig:
     """A whole training run."""
 
@@ -224,6 +264,8 @@ class TrainConfig:
     """Reward computation."""
     eval: EvalConfig = field(default_factory=EvalConfig)
     """Evaluation and checkpoints."""
+    cdi: CDIConfig = field(default_factory=CDIConfig)
+    """Curiosity-Driven Imagination (used by ``cdi-adapt`` only)."""
 
     def __post_init__(self) -> None:
         _check(self.method in METHODS, f"method must be one of {', '.join(METHODS)}")

@@ -1,0 +1,590 @@
+"""Curiosity-Driven Imagination (the paper's Algorithm 2): learn the operator a novelty broke.
+
+Given a Stretch-IPT (:class:`StretchIPT`: the failed grounding ``o_f``, the failure state
+``s_f`` with the world's snapshot there, and ``β``, the condition ``o_f`` should have
+established), :func:`discover`
+
+1. initialises a SAC policy (``[sac]``), an ICM (``[icm]``) and the imaginary domain
+   ``sigma_im`` (:class:`~cdi_plan.imaginary.ImaginaryDomain`) from the known domain, with the
+   prior experience ``T_k`` (the base plan run in the base world) and ``o_f`` constrained: its
+   grounding is ruled out and, with ``[cdi] hypotheses``, offered back under each imagined
+   repair (``o_f`` plus one literal false in ``s_f``, see :mod:`cdi_plan.hypotheses`);
+2. runs episodes that all start in ``s_f`` (``I``; the world's snapshot) and end on ``β``, the
+   horizon, or a dead machine state. On the re-planning schedule ``f_p`` (and when ``sigma_im``
+   changed while no plan was found) it plans from ``s_f`` to ``β`` in ``sigma_im`` with ENHSP,
+   turns the plan's symbolic trace into a reward machine and installs it; without a plan the
+   machine has the one checkpoint ``β``. SAC learns from the machine's reward when a
+   transition reaches the next checkpoint and from the ICM's curiosity otherwise (``[rewards]
+   combine = "paper"``), relabelled counterfactually, with a dense potential towards each
+   checkpoint's waypoint learned from experience (:mod:`cdi_rl.experience`);
+3. after each episode adds its symbolic transitions to ``T_k`` and ``sigma_im`` (the operator
+   learner), applies the θ cost rule to the operators of the current plan from the episode's
+   return, and (inside SAC's updates) trains the ICM;
+4. every ``[eval] every`` steps runs the deterministic policy; once its success rate reaches
+   ``[cdi] eta`` it abstracts ``x = <I, pi, β>`` into ``o_discovery`` (preconditions: the
+   facts of ``s_f``; effects: ``β`` against ``s_f``) and returns it as a :class:`Discovery`.
+
+Needs torch and stable-baselines3 (the ``rl`` extra) and Java for ENHSP (the ``planner`` extra).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from fractions import Fraction
+from itertools import pairwise
+from pathlib import Path
+from typing import IO, Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from gymnasium.wrappers import TimeLimit
+from stable_baselines3 import SAC
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.utils import set_random_seed
+
+from cdi_plan.costs import CostRule, CostRuleConfig, ReplanSchedule
+from cdi_plan.domain import Domain, Operator
+from cdi_plan.imaginary import ImaginaryConfig, ImaginaryDomain
+from cdi_plan.io.transitions import transition_to_json
+from cdi_plan.model import Atom, State, Transition
+from cdi_plan.problem import Goal, Problem
+from cdi_rl.agent import sac_kwargs
+from cdi_rl.buffers import MachineReplayBuffer
+from cdi_rl.configs import TrainConfig
+from cdi_rl.curiosity import Curiosity
+from cdi_rl.envs.operators import Condition
+from cdi_rl.experience import Episode, Experience, Waypoints
+from cdi_rl.reward_machine import RewardConfig, RewardMachine
+from cdi_rl.sample_rewards import DenseWaypoints, SampleRewards
+from cdi_rl.task import EnvTermination, ResetInto, TaskSuccess
+from cdi_rl.train_callbacks import evaluate
+from cdi_rl.wrappers import RewardMachineWrapper
+
+__all__ = [
+    "ADAPT_FIELDS",
+    "Discovery",
+    "ImaginedPlan",
+    "LearnedPolicy",
+    "StretchIPT",
+    "discover",
+]
+
+ADAPT_FIELDS = (
+    "step",
+    "success_rate",
+    "mean_return",
+    "mean_length",
+    "checkpoints_reached",
+    "episodes_done",
+    "train_success",
+    "learned_operators",
+    "plan",
+    "wall_s",
+)
+"""Columns of ``eval.csv`` of an adaptation."""
+
+
+@dataclass(frozen=True, slots=True)
+class StretchIPT:
+    """What Algorithm 1 hands to CDI when an executor fails.
+
+    :ivar failed: the failed grounding ``o_f``, e.g. ``reach_drop(gripper,can,pick_bin,drop_bin)``.
+    :ivar status: how its executor failed (``timeout``, ``not_applicable``, ``wrong_effects``).
+    :ivar start: the failure state ``s_f`` as the detector saw it.
+    :ivar snapshot: the world's snapshot at ``s_f`` (episodes reset into it).
+    :ivar goal: ``β``: ``o_f``'s effects and what the rest of the plan needs of them.
+    :ivar rest: the plan's steps after ``o_f``.
+    :ivar world: the world's registry name.
+    :ivar novelty: the novelty the world was made with (for making more copies of it).
+    :ivar origin: the observation at ``s_f``.
+    """
+
+    failed: Atom
+    status: str
+    start: State
+    snapshot: Any
+    goal: Condition
+    rest: tuple[Atom, ...]
+    world: str
+    novelty: str
+    origin: np.ndarray = field(repr=False, compare=False)
+
+
+@dataclass(frozen=True, slots=True)
+class ImaginedPlan:
+    """An imaginary plan from ``s_f`` and the machine built from it.
+
+    :ivar steps: the plan's actions (empty: no plan, the machine has the one checkpoint ``β``).
+    :ivar trace: the symbolic states from ``s_f`` (facts only), one more than ``steps``.
+    :ivar machine: the reward machine.
+    :ivar waypoints: the dense potential's waypoints.
+    """
+
+    steps: tuple[Atom, ...]
+    trace: tuple[State, ...]
+    machine: RewardMachine
+    waypoints: DenseWaypoints
+
+    def text(self) -> str:
+        """Return the plan as ``a1 -> a2`` (``(none)`` without one)."""
+        return " -> ".join(str(a) for a in self.steps) or "(none)"
+
+
+class LearnedPolicy:
+    """``π`` of ``o_discovery``: the SAC policy with the reward machine it was trained with.
+
+    The policy reads the machine's one-hot, so it tracks the machine along a run: :meth:`start`
+    puts it in its initial state, each call steps it on the observation's symbolic state.
+    """
+
+    def __init__(self, model: Any, machine: RewardMachine, slots: int, detector: Any) -> None:
+        self.model, self.machine, self.slots, self.detector = model, machine, slots, detector
+        self._state = machine.initial
+        self._first = True
+
+    def start(self) -> None:
+        """Begin a run."""
+        self._state, self._first = self.machine.initial, True
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        """Return the deterministic action for ``obs``."""
+        if self._first:
+            self._first = False
+        else:
+            self._state, _ = self.machine.step(self._state, self.detector(obs))
+        one_hot = np.zeros(self.slots, dtype=np.float32)
+        one_hot[self._state] = 1.0
+        flat = np.concatenate([np.asarray(obs, dtype=np.float32).reshape(-1), one_hot])
+        action, _ = self.model.predict(flat, deterministic=True)
+        return np.asarray(action)
+
+
+@dataclass(frozen=True, slots=True)
+class Discovery:
+    """The outcome of CDI.
+
+    :ivar operator: ``o_discovery`` (ground: its objects are domain constants), or ``None``
+        when the budget ran out first.
+    :ivar initiation: ``I`` (the facts of ``s_f``).
+    :ivar termination: ``β``.
+    :ivar policy: ``π``.
+    :ivar steps: env steps taken (``T_adapt`` when it succeeded).
+    :ivar success_rate: the last evaluation's success rate.
+    :ivar plan: the last imaginary plan.
+    :ivar imaginary: the imaginary domain at the end.
+    :ivar rows: the evaluation rows (``ADAPT_FIELDS``).
+    :ivar mean_length: mean steps of the policy's successful evaluation runs.
+    :ivar imagined: whether some imaginary plan was found on the way.
+    :ivar failed: the failed grounding ``o_f``.
+    """
+
+    operator: Operator | None
+    initiation: Condition
+    termination: Condition
+    policy: LearnedPolicy
+    steps: int
+    success_rate: float
+    plan: ImaginedPlan
+    imaginary: ImaginaryDomain = field(repr=False)
+    rows: tuple[dict[str, Any], ...] = field(repr=False)
+    mean_length: float = 0.0
+    imagined: bool = False
+    failed: Atom | None = None
+
+    @property
+    def found(self) -> bool:
+        """Return whether an operator was discovered."""
+        return self.operator is not None
+
+
+def _exact(value: float) -> Fraction:
+    """Return the decimal a config float was written as (``1.05`` is ``21/20``)."""
+    return Fraction(str(value))
+
+
+def _goal_state(ipt: StretchIPT) -> State:
+    return State((ipt.start.facts - ipt.goal.negative) | ipt.goal.positive)
+
+
+class _Loop:
+    """The state of one CDI run (Algorithm 2's loop body, called at episode ends)."""
+
+    def __init__(
+        self,
+        ipt: StretchIPT,
+        known: Domain,
+        config: TrainConfig,
+        object_types: Mapping[str, str],
+        prior: Iterable[Transition],
+        experience: Experience,
+        planner: Callable[[Domain, Problem], Any],
+        constrain_failed: bool = True,
+    ) -> None:
+        c = config.cdi
+        self.ipt, self.config, self.experience = ipt, config, experience
+        self.object_types = dict(object_types)
+        self.imaginary = ImaginaryDomain(
+            known, ImaginaryConfig(hypotheses=c.hypotheses), object_types=self.object_types
+        )
+        self.imaginary.observe_all(prior)  # empty unless given: base-world segments mislead
+        if constrain_failed:
+            self.imaginary.fail(ipt.failed, State(ipt.start.facts))
+        self.costs = CostRule(CostRuleConfig(theta=_exact(c.theta), window=c.window))
+        self.schedule = ReplanSchedule(base=_exact(c.replan_base), scale=_exact(c.replan_scale))
+        self.planner = planner
+        self.waypoints = Waypoints()
+        self.episodes = 0
+        self.successes: list[bool] = []
+        self._planned_version = -1
+        self._planned_episode = 0
+        self.plan = self._machine(())
+        self.log: list[str] = []
+        self.recorded: list[Transition] = []
+        self.ever_planned = False
+
+    # -- plans and machines -------------------------------------------------------------
+
+    def problem(self, domain: Domain) -> Problem:
+        """Return the imaginary problem: ``s_f`` to ``β`` over the objects seen."""
+        constants = dict(domain.constants)
+        seen = set(self.ipt.start.objects()) | {
+            o for a in self.ipt.goal.positive | self.ipt.goal.negative for o in a.args
+        }
+        objects = [(o, self.object_types.get(o, "object")) for o in sorted(seen)]
+        return Problem.build(
+            "imagined",
+            domain.name,
+            [(o, t) for o, t in objects if o not in constants],
+            State(self.ipt.start.facts),
+            Goal(self.ipt.goal.positive, self.ipt.goal.negative),
+        )
+
+    def replan(self) -> bool:
+        """Plan in ``sigma_im``; install the new machine if the plan changed."""
+        domain = self.imaginary.domain()
+        self._planned_version = self.imaginary.version
+        self._planned_episode = self.episodes
+        result = self.planner(domain, self.problem(domain))
+        steps = tuple(result.steps) if result.found else ()
+        self.ever_planned |= bool(steps)
+        if result.found and len(steps) + 2 > self.config.cdi.slots:
+            self.log.append(f"plan of {len(steps)} steps does not fit the machine: ignored")
+            steps = ()
+        trace = (State(self.ipt.start.facts), *(State(s.facts) for s in result.states))
+        new = self._machine(steps, trace if steps else None)
+        changed = new.steps != self.plan.steps or not steps
+        self.plan = new
+        return changed
+
+    def _machine(
+        self, steps: tuple[Atom, ...], trace: Sequence[State] | None = None
+    ) -> ImaginedPlan:
+        r = self.config.rewards
+        pay = RewardConfig(checkpoint=r.checkpoint, goal=r.goal, step=r.step)
+        if trace is None or not steps:
+            trace = (State(self.ipt.start.facts), _goal_state(self.ipt))
+        # keep what β needs and the whole plan keeps (holding the can), not every static atom
+        # (a static ``locked(door)`` would make the trick a dead end)
+        keep = frozenset.intersection(*(s.facts for s in trace)) & self.ipt.goal.positive
+        machine = RewardMachine.from_plan(list(trace), config=pay, numeric="none", invariant=keep)
+        pairs = [(b.facts - a.facts, a.facts - b.facts) for a, b in pairwise(trace)]
+        pairs = [p for p in pairs if p[0] or p[1]] or [(frozenset(), frozenset())]
+        points, legs, cols = self.waypoints.for_steps(
+            self.experience.entries, pairs, self.ipt.origin
+        )
+        dense = DenseWaypoints(points, legs, cols[0], cols)
+        return ImaginedPlan(steps, tuple(trace), machine, dense)
+
+    # -- episode ends -------------------------------------------------------------------
+
+    def end_episodes(self, returns: Sequence[float]) -> bool:
+        """Digest the finished episodes; return whether the machine changed."""
+        finished = self.experience.pop()
+        changed = False
+        for i, episode in enumerate(finished):
+            ret = returns[i] if i < len(returns) else 0.0
+            changed |= self._end_episode(episode, ret)
+        return changed
+
+    def _end_episode(self, episode: Episode, ret: float) -> bool:
+        transitions = list(episode.transitions)
+        success = bool(episode.states) and self.ipt.goal(State(episode.states[-1]))
+        self.successes.append(success)
+        composed = self._composed(episode) if success else None
+        if composed is not None:
+            transitions.append(composed)
+        self.imaginary.observe_all(transitions)
+        self.recorded.extend(transitions)
+        plan_ops = [a.name for a in self.plan.steps]
+        update = self.costs.end_episode(ret, plan_ops)
+        if update is not None and plan_ops:
+            self.imaginary.scale(update.operators, update.factor)
+        self.episodes += 1
+        gap = self.config.cdi.replan_on_change
+        due = self.schedule.due(self.episodes)
+        stale = (
+            gap > 0
+            and self.imaginary.version != self._planned_version
+            and self.episodes - self._planned_episode >= gap
+        )
+        if due or stale:
+            return self.replan()
+        return False
+
+    def _composed(self, episode: Episode) -> Transition | None:
+        """Return the run of ``o_f`` that reached ``β``, as one transition.
+
+        It starts in the last state where ``o_f``'s known preconditions held (after the trick).
+        """
+        op = self.imaginary.known.operator(self.ipt.failed.name)
+        args = self.ipt.failed.args
+        end = len(episode.states) - 1
+        for i in range(end - 1, -1, -1):
+            if op.applicable(State(episode.states[i]), args):
+                cost = episode.times[end] - episode.times[i]
+                return Transition(
+                    State(episode.states[i]),
+                    State(episode.states[end]),
+                    cost=max(cost, 1),
+                    episode=f"composed{self.episodes}",
+                )
+        return None
+
+
+class _Callback(BaseCallback):
+    """SB3 callback: episode ends, machine swaps, evaluation, early stop, progress."""
+
+    def __init__(
+        self,
+        loop: _Loop,
+        envs: Sequence[RewardMachineWrapper],
+        eval_env: gym.Env[Any, Any],
+        total: int,
+        progress: IO[str] | None,
+        t0: float,
+    ) -> None:
+        super().__init__()
+        self.loop, self.envs, self.eval_env = loop, envs, eval_env
+        self.total, self.progress, self.t0 = total, progress, t0
+        self.rows: list[dict[str, Any]] = []
+        self.returns: list[float] = []
+        self._ret = 0.0
+        self._last_draw = 0.0
+        self.stopped = False
+
+    def install(self, plan: ImaginedPlan) -> None:
+        for env in self.envs:
+            env.set_machine(plan.machine)
+        buf = getattr(self.model, "replay_buffer", None)
+        assert isinstance(buf, MachineReplayBuffer)
+        spec = buf.rewards_spec
+        buf.set_rewards(SampleRewards(plan.machine, spec.config, spec.gamma, plan.waypoints))
+
+    def _on_step(self) -> bool:
+        self._ret += float(self.locals["rewards"][0])
+        if self.locals["dones"][0]:
+            self.returns.append(self._ret)
+            self._ret = 0.0
+            if self.loop.end_episodes(self.returns):
+                self.install(self.loop.plan)
+            self.returns = []
+        if self.num_timesteps % self.loop.config.eval.every == 0:
+            row = self.evaluate()
+            if row["success_rate"] >= self.loop.config.cdi.eta:
+                self.stopped = True
+                self.draw(force=True)
+                return False
+        self.draw()
+        return True
+
+    def evaluate(self) -> dict[str, Any]:
+        loop = self.loop
+        res = evaluate(self.model, self.eval_env, loop.plan.machine, loop.config.eval.episodes)
+        recent = loop.successes[-100:]
+        row = {
+            "step": self.num_timesteps,
+            "success_rate": res.success_rate,
+            "mean_return": round(res.mean_return, 4),
+            "mean_length": res.mean_length,
+            "checkpoints_reached": res.checkpoints_reached,
+            "episodes_done": loop.episodes,
+            "train_success": round(float(np.mean(recent)), 4) if recent else 0.0,
+            "learned_operators": len(loop.imaginary.domain().operators)
+            - len(loop.imaginary.known.operators),
+            "plan": loop.plan.text(),
+            "wall_s": round(time.perf_counter() - self.t0, 2),
+        }
+        self.rows.append(row)
+        return row
+
+    def draw(self, force: bool = False) -> None:
+        if self.progress is None:
+            return
+        now = time.perf_counter()
+        if not force and now - self._last_draw < 0.5:
+            return
+        self._last_draw = now
+        last = self.rows[-1]["success_rate"] if self.rows else 0.0
+        rate = self.num_timesteps / max(now - self.t0, 1e-9)
+        ops = len(self.loop.imaginary.domain().operators)
+        text = (
+            f"\r{self.num_timesteps}/{self.total} steps {rate:.0f}/s | success {last:.2f} | "
+            f"ops {ops} | plan {self.loop.plan.text()}"
+        )
+        self.progress.write(text[:160].ljust(160))
+        self.progress.flush()
+
+
+def make_ipt_env(
+    ipt: StretchIPT,
+    make_world: Callable[[], gym.Env[Any, Any]],
+    machine: RewardMachine,
+    detector: Any,
+    *,
+    horizon: int,
+    slots: int,
+    terminate_on_dead: bool = True,
+) -> tuple[RewardMachineWrapper, Experience]:
+    """Return the env of the modified MDP: world → ``β`` → horizon → ``s_f`` → ``T_k`` → machine."""
+    env: gym.Env[Any, Any] = EnvTermination(TaskSuccess(make_world(), ipt.goal, detector))
+    env = ResetInto(TimeLimit(env, max_episode_steps=horizon), ipt.snapshot)
+    experience = Experience(env, detector)
+    wrapped = RewardMachineWrapper(
+        experience,
+        machine,
+        lambda obs, info: detector(obs),
+        terminate_on_dead=terminate_on_dead,
+        slots=slots,
+    )
+    return wrapped, experience
+
+
+def discover(
+    ipt: StretchIPT,
+    known: Domain,
+    config: TrainConfig,
+    *,
+    make_world: Callable[[], gym.Env[Any, Any]],
+    detector: Any,
+    object_types: Mapping[str, str],
+    prior: Iterable[Transition] = (),
+    prior_entries: Sequence[Any] = (),
+    planner: Callable[[Domain, Problem], Any],
+    progress: IO[str] | None = None,
+    record: IO[str] | None = None,
+    constrain_failed: bool = True,
+) -> Discovery:
+    """Run Curiosity-Driven Imagination on ``ipt`` (see the module docstring).
+
+    :param known: the agent's known domain ``sigma``.
+    :param config: SAC, ICM, rewards (the method's preset), evaluation, ``[cdi]``; ``steps``
+        is the budget.
+    :param make_world: builds a fresh copy of the novelty's world (unwrapped, no time limit).
+    :param detector: observation -> symbolic state (facts are used).
+    :param object_types: the type of every object the detector may report.
+    :param prior: prior symbolic experience (``T_k`` before the novelty).
+    :param prior_entries: prior :class:`~cdi_rl.experience.Entry` values (waypoints).
+    :param planner: ``planner(domain, problem) -> PlanResult`` (e.g. a cached ENHSP planner).
+    :param progress: a stream for the live display.
+    :param record: a stream the symbolic transitions experienced are written to (JSON lines).
+    :param constrain_failed: constrain ``o_f`` in ``sigma_im`` (not for an executor whose
+        initiation test was false: its operator did not fail, the state was not as planned).
+    """
+    c = config
+    torch.set_num_threads(c.sac.torch_threads)
+    set_random_seed(c.seed)
+    t0 = time.perf_counter()
+    slots = c.cdi.slots
+    placeholder = RewardMachine.from_plan(
+        [State(ipt.start.facts), _goal_state(ipt)], numeric="none", invariant="none"
+    )
+    dead = c.rewards.terminate_on_dead
+    env, experience = make_ipt_env(
+        ipt, make_world, placeholder, detector, horizon=c.task.horizon, slots=slots,
+        terminate_on_dead=dead,
+    )  # fmt: skip
+    experience.entries.extend(prior_entries)
+    eval_env, _ = make_ipt_env(
+        ipt, make_world, placeholder, detector, horizon=c.task.horizon, slots=slots,
+        terminate_on_dead=dead,
+    )  # fmt: skip
+    loop = _Loop(ipt, known, c, object_types, prior, experience, planner, constrain_failed)
+    loop.replan()
+    env.set_machine(loop.plan.machine)
+    eval_env.set_machine(loop.plan.machine)
+    features = int(env.observation_space.shape[0]) - slots  # type: ignore[index]
+    rewards = SampleRewards(loop.plan.machine, c.rewards, c.sac.gamma, loop.plan.waypoints)
+    curiosity = None
+    if c.rewards.curiosity:
+        n_actions = int(env.action_space.shape[0])  # type: ignore[index]
+        curiosity = Curiosity(features, n_actions, c.icm, device=c.sac.device)
+    model = SAC(
+        "MlpPolicy",
+        env,
+        replay_buffer_class=MachineReplayBuffer,
+        replay_buffer_kwargs={
+            "rewards": rewards,
+            "curiosity": curiosity,
+            "feature_dim": features,
+            "slots": slots,
+        },
+        **sac_kwargs(c),
+    )
+    callback = _Callback(loop, [env, eval_env], eval_env, c.steps, progress, t0)
+    written = 0
+    try:
+        model.learn(total_timesteps=c.steps, callback=callback, progress_bar=False)
+    finally:
+        if progress is not None:
+            progress.write("\n")
+        if record is not None:
+            for t in loop.recorded[written:]:
+                record.write(json.dumps(transition_to_json(t), separators=(",", ":")) + "\n")
+    if not callback.stopped:
+        callback.evaluate()
+    last = callback.rows[-1]
+    policy = LearnedPolicy(model, loop.plan.machine, slots, detector)
+    ok = last["success_rate"] >= c.cdi.eta
+    operator = _abstract(ipt, float(last["mean_length"])) if ok else None
+    return Discovery(
+        operator,
+        Condition(ipt.start.facts),
+        ipt.goal,
+        policy,
+        int(model.num_timesteps),
+        float(last["success_rate"]),
+        loop.plan,
+        loop.imaginary,
+        tuple(callback.rows),
+        float(last["mean_length"]),
+        loop.ever_planned,
+        ipt.failed,
+    )
+
+
+def _abstract(ipt: StretchIPT, length: float) -> Operator:
+    """Return ``o_discovery``: preconditions the facts of ``s_f``, effects ``β`` against it."""
+    facts = ipt.start.facts
+    add = frozenset(ipt.goal.positive - facts)
+    delete = frozenset(ipt.goal.negative & facts)
+    return Operator(
+        name=f"{ipt.failed.name}-discovered",
+        precondition=frozenset(facts),
+        add=add,
+        delete=delete,
+        cost=max(1, round(length)),
+    )
+
+
+def write_rows(path: Path, rows: Iterable[Mapping[str, Any]]) -> None:
+    """Write evaluation rows as CSV (``ADAPT_FIELDS``)."""
+    with path.open("w", encoding="utf-8", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(ADAPT_FIELDS))
+        w.writeheader()
+        for row in rows:
+            w.writerow({k: row.get(k, "") for k in ADAPT_FIELDS})

@@ -1,0 +1,134 @@
+"""Algorithms 1 and 2 end to end on the fast world (real ENHSP, tiny SAC), and persistence."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from cdi_plan.io.pddl_files import read_domain
+from cdi_plan.model import parse_atom
+from cdi_plan.problem import Goal
+from cdi_rl.cdi import _abstract
+from cdi_rl.cli_adapt import main as adapt_main
+from cdi_rl.configs import config_from_dict
+from cdi_rl.envs import Controllers
+from cdi_rl.envs.executors import Executor
+from cdi_rl.hybrid import DEFAULT_DOMAIN, HybridAgent, regress
+
+pytestmark = pytest.mark.java
+
+TINY = {
+    "sac": {"net_arch": [16, 16], "batch_size": 16, "learning_starts": 50},
+    "icm": {"feature_dim": 8, "encoder_hidden": [16], "model_hidden": [16]},
+    "eval": {"every": 100},
+    "cdi": {"prior_episodes": 1},
+}
+
+
+def tiny(novelty: str, steps: int = 200) -> object:
+    return config_from_dict({**TINY, "steps": steps, "task": {"novelty": novelty}})
+
+
+def test_beta_regresses_the_rest_of_the_plan() -> None:
+    domain = read_domain(DEFAULT_DOMAIN)
+    goal = Goal(frozenset({parse_atom("at(can,drop_bin)")}))
+    failed = parse_atom("reach_drop(gripper,can,pick_bin,drop_bin)")
+    beta = regress(domain, failed, (parse_atom("drop(gripper,can,drop_bin)"),), goal)
+    assert beta.positive == {parse_atom("at_gripper(gripper,drop_bin)"), parse_atom("grasped(can)")}
+    assert beta.negative == {parse_atom("at_gripper(gripper,pick_bin)")}
+    rest = tuple(parse_atom(a) for a in ("pick(gripper,can,pick_bin)",
+                                          "reach_drop(gripper,can,pick_bin,drop_bin)",
+                                          "drop(gripper,can,drop_bin)"))  # fmt: skip
+    beta = regress(domain, parse_atom("reach_pick(gripper,can,pick_bin)"), rest, goal)
+    assert parse_atom("at(can,pick_bin)") in beta.positive  # pick needs it
+    assert parse_atom("grasped(can)") in beta.negative
+
+
+def test_a_short_cdi_run_writes_its_folder_and_reports_no_operator(tmp_path: Path) -> None:
+    agent = HybridAgent(tiny("locked"), out=tmp_path)  # type: ignore[arg-type]
+    result = agent.run(0)
+    assert not result.success
+    assert [s.action for s in result.steps][-1] == "(reach_drop gripper can pick_bin drop_bin)"
+    assert result.steps[-1].status == "timeout"
+    (d,) = result.discoveries
+    assert d.operator is None and d.steps == 200
+    assert "no operator" in result.message or "unreachable" in result.message
+    folder = tmp_path / "cdi-0"
+    for name in (
+        "eval.csv",
+        "imaginary.pddl",
+        "machine.json",
+        "discovery.json",
+        "transitions.jsonl",
+    ):
+        assert (folder / name).stat().st_size > 0, name
+    info = json.loads((folder / "discovery.json").read_text())
+    assert info["failed"] == "(reach_drop gripper can pick_bin drop_bin)"
+    assert "(locked door)" in info["failure_state"]
+    read_domain(folder / "imaginary.pddl")  # sigma_im is valid PDDL
+    rows = (folder / "eval.csv").read_text().splitlines()
+    assert rows[0].startswith("step,success_rate") and len(rows) >= 3
+
+
+def scripted_unlock_then_carry(c: Controllers) -> Executor:
+    """A stand-in for a learned policy: visit the lock, back to the middle, carry to the bin."""
+    unlock, carry = c.visit("lock"), c.reach_drop
+
+    def policy(obs: np.ndarray) -> np.ndarray:
+        if obs[12] > 0.5:  # door_locked
+            return unlock(obs)
+        if abs(obs[1]) > 0.02 and obs[0] < -0.05:  # line up with the doorway first
+            return c.toward(obs, (float(obs[0]), 0.0, 0.15), 1.0)
+        return carry(obs)
+
+    return Executor("x", lambda s: True, policy, lambda s: False, 100)
+
+
+def test_knowledge_with_a_discovered_operator_solves_the_task_without_learning(
+    tmp_path: Path,
+) -> None:
+    cfg = tiny("locked")
+    agent = HybridAgent(cfg, out=tmp_path)  # type: ignore[arg-type]
+    # what CDI would hand back: fail first, then give the agent the operator it would discover
+    first = agent.run(0, learn=False)
+    assert not first.success and first.steps[-1].status == "timeout"
+    from cdi_rl.cdi import StretchIPT
+    from cdi_rl.envs.operators import Condition
+
+    failed = parse_atom("reach_drop(gripper,can,pick_bin,drop_bin)")
+    goal = regress(agent.knowledge.domain, failed, (parse_atom("drop(gripper,can,drop_bin)"),),
+                   Goal(frozenset({parse_atom("at(can,drop_bin)")})))  # fmt: skip
+    env_result = _failure(agent)
+    ipt = StretchIPT(failed, "timeout", env_result.start, env_result.snapshot, goal, (),
+                     "tabletop", "locked", np.zeros(40))  # fmt: skip
+    op = _abstract(ipt, 40.0)
+    stand_in = scripted_unlock_then_carry(Controllers())
+    ex = replace(stand_in, name=op.name, initiation=Condition(ipt.start.facts),
+                 termination=goal, action=parse_atom(op.name))  # fmt: skip
+    agent.knowledge.add(failed, op, ex)
+    again = agent.run(0, learn=False)
+    assert again.success, again.message
+    names = [s.action.split()[0].strip("()") for s in again.steps]
+    assert names == ["reach_pick", "pick", op.name, "drop"]
+
+
+def _failure(agent: HybridAgent) -> object:
+    from cdi_rl.envs import make_world, run_plan
+    from cdi_rl.envs.oracles import base_plan
+
+    env = make_world("tabletop", "locked").unwrapped
+    return run_plan(env, base_plan(), agent.detector, seed=0).failed
+
+
+def test_cdi_adapt_rejects_unknown_names() -> None:
+    runner = CliRunner()
+    res = runner.invoke(adapt_main, ["--novelty", "nope", "--no-progress"])
+    assert res.exit_code == 2
+    assert "unknown novelty 'nope'" in res.output and "locked" in res.output
+    res = runner.invoke(adapt_main, ["--world", "mars", "--no-progress"])
+    assert res.exit_code == 2 and "tabletop" in res.output
