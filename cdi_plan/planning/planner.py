@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from cdi_plan.domain import Domain
+from cdi_plan.domain import Domain, ground
 from cdi_plan.io.pddl_check import check_problem
 from cdi_plan.io.problem_text import problem_to_text
 from cdi_plan.model import Atom
@@ -173,11 +173,51 @@ class Planner:
                 message="the initial state satisfies the goal",
             )
         else:
-            enc = encode(domain, problem)
-            result = _result(domain, problem, engine, enc, _run(self.config, enc))
+            result = self._solve(domain, problem)
         if self.cache is not None:
             self.cache.put(engine, domain, problem, result)
         return result
+
+    def _solve(self, domain: Domain, problem: Problem, retries: int = 16) -> PlanResult:
+        """Run the engine; rule out groundings it reads against PDDL, and run it again.
+
+        A grounding that adds and deletes the same atom (``reach_drop(g, o, bin, bin)``) keeps
+        the atom in PDDL (delete, then add), but ENHSP applies the delete last. When the
+        engine's plan does not replay here because of such a step, that grounding is excluded
+        (it changes nothing on that atom anyway) and the engine is asked again.
+        """
+        engine = self.config.engine
+        current = domain
+        for _ in range(retries):
+            enc = encode(current, problem)
+            raw = _run(self.config, enc)
+            result = _result(domain, problem, engine, enc, raw)
+            if result.status is not PlanStatus.ERROR or raw.status is not PlanStatus.FOUND:
+                return result
+            steps = [enc.decode(a) for a in raw.actions]
+            bad = next((a for a in steps if _colliding(current, a)), None)
+            if bad is None:
+                return result
+            current = _excluding(current, bad)
+        return result
+
+
+def _colliding(domain: Domain, action: Atom) -> bool:
+    """Return whether a grounding adds and deletes the same atom (``reach(?a, ?a)``)."""
+    try:
+        op = domain.operator(action.name)
+    except KeyError:
+        return False
+    if len(op.parameters) != action.arity:
+        return False
+    b = op.binding(action.args)
+    return bool({ground(a, b) for a in op.add} & {ground(d, b) for d in op.delete})
+
+
+def _excluding(domain: Domain, action: Atom) -> Domain:
+    return domain.with_operators(
+        o.exclude(action.args) if o.name == action.name else o for o in domain.operators
+    )
 
 
 def plan(

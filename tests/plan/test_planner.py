@@ -372,3 +372,26 @@ def test_numeric_domain_plans_and_states_carry_exact_fluents() -> None:
     charge = [s.value(Atom("charge")) for s in result.states]
     assert charge == [1, Fraction(21, 2), Fraction(13, 2)]
     assert result.states[-1].value(Atom("trips")) == 2
+
+
+@pytest.mark.java
+def test_a_grounding_that_adds_and_deletes_an_atom_is_read_as_pddl_does() -> None:
+    """ENHSP applies deletes last, PDDL adds last: move(a, a) must not be taken to leave a."""
+    from cdi_plan.io.pddl_files import parse_domain_text, parse_problem_text
+    from cdi_plan.planning.planner import plan as plan_fn
+
+    domain = parse_domain_text(
+        """(define (domain collide) (:requirements :strips :negative-preconditions)
+        (:constants a)
+        (:predicates (at ?p) (done))
+        (:action move :parameters (?from ?to) :precondition (at ?from)
+            :effect (and (at ?to) (not (at ?from))))
+        (:action mark :parameters () :precondition (not (at a)) :effect (done)))"""
+    )
+    problem = parse_problem_text(
+        "(define (problem p) (:domain collide) (:objects b) (:init (at a)) (:goal (done)))",
+        domain,
+    )
+    result = plan_fn(domain, problem)
+    assert result.found, result.message
+    assert [str(a) for a in result.steps] == ["(move a b)", "(mark)"]
