@@ -8,7 +8,7 @@ without learning. The knowledge (the domain with the discovered operators, their
 kept from one novelty to the next unless ``reset_between``. Everything goes to a run folder::
 
     config.toml            the configuration
-    result.json            per novelty: success, steps, T_adapt, discovered operator, re-run
+    adapt.json            per novelty: success, steps, T_adapt, discovered operator, re-run
     <novelty>/
       knowledge/           domain.pddl (known + discovered), executors/<op>/ (policy, machine)
       cdi-0/               eval.csv, curve.png, imaginary.pddl (sigma_im at the end),
@@ -30,7 +30,7 @@ from cdi_rl.configs import TrainConfig, config_to_dict
 from cdi_rl.envs import novelty_names, world_names
 from cdi_rl.hybrid import HybridAgent, HybridResult, Knowledge
 
-__all__ = ["AdaptReport", "NoveltyReport", "adapt", "plot_curve"]
+__all__ = ["AdaptReport", "NoveltyReport", "adapt", "adapt_run", "plot_curve"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -132,8 +132,20 @@ def adapt(
         t_adapt = sum(d.steps for d in result.discoveries) if result.discoveries else None
         reports.append(NoveltyReport(name, result, rerun, t_adapt, sub))
         current = agent.knowledge
-        _write_result(folder / "result.json", reports)
+        _write_result(folder / "adapt.json", reports)
     return AdaptReport(tuple(reports))
+
+
+def adapt_run(config: TrainConfig, out: str | Path) -> list[dict[str, Any]]:
+    """Adapt to ``config.task.novelty`` once and return CDI's evaluation rows (for sweeps).
+
+    The rows are those of the first CDI run (``step``, ``success_rate``, ...); none when the
+    base plan did not fail.
+    """
+    report = adapt(config, out)
+    (only,) = report.novelties
+    found = only.result.discoveries
+    return [dict(r) for r in found[0].rows] if found else []
 
 
 def _copy(knowledge: Knowledge | None) -> Knowledge | None:

@@ -57,6 +57,7 @@ from cdi_rl.agent import sac_kwargs
 from cdi_rl.buffers import MachineReplayBuffer
 from cdi_rl.configs import TrainConfig
 from cdi_rl.curiosity import Curiosity
+from cdi_rl.envs.observation import field_slice
 from cdi_rl.envs.operators import Condition
 from cdi_rl.experience import Episode, Experience, Waypoints
 from cdi_rl.reward_machine import RewardConfig, RewardMachine
@@ -241,10 +242,12 @@ class _Loop:
         self.episodes = 0
         self.successes: list[bool] = []
         self._planned_version = -1
-        self._planned_episode = 0
+        self._planned_step = 0
+        self.steps = 0
         self.plan = self._machine(())
         self.log: list[str] = []
         self.recorded: list[Transition] = []
+        self.attempts: dict[Atom, int] = {}
         self.ever_planned = False
 
     # -- plans and machines -------------------------------------------------------------
@@ -268,7 +271,9 @@ class _Loop:
         """Plan in ``sigma_im``; install the new machine if the plan changed."""
         domain = self.imaginary.domain()
         self._planned_version = self.imaginary.version
-        self._planned_episode = self.episodes
+        self._planned_step = self.steps
+        if self.config.rewards.machine == "goal":  # an ablation: the sparse β machine only
+            return False
         result = self.planner(domain, self.problem(domain))
         steps = tuple(result.steps) if result.found else ()
         self.ever_planned |= bool(steps)
@@ -325,16 +330,57 @@ class _Loop:
         if update is not None and plan_ops:
             self.imaginary.scale(update.operators, update.factor)
         self.episodes += 1
+        self.steps += episode.steps
+        rejected = self._attempts(episode)
         gap = self.config.cdi.replan_on_change
-        due = self.schedule.due(self.episodes)
+        due = self.schedule.due(self.episodes) or rejected
         stale = (
             gap > 0
             and self.imaginary.version != self._planned_version
-            and self.episodes - self._planned_episode >= gap
+            and self.steps - self._planned_step >= gap
         )
         if due or stale:
             return self.replan()
         return False
+
+    def _attempts(self, episode: Episode) -> bool:
+        """Count the steps spent on each imagined step; fail a learned one tried too long.
+
+        The machine is replayed on the episode's states: the step after the last checkpoint
+        reached was being attempted from then on. A learned operator (not a known one, not a
+        hypothesis) attempted for ``[cdi] patience`` steps in all without ever being achieved
+        is recorded as failed in ``sigma_im`` (that grounding is excluded until some transition
+        achieves its effects), as an executor failure would be.
+        """
+        steps = self.plan.steps
+        patience = self.config.cdi.patience
+        if not steps or patience <= 0:
+            return False
+        machine = self.plan.machine
+        dist = machine.automaton.distances()
+        d0 = dist[machine.initial] or 0
+        u, reached, since = machine.initial, 0, 0
+        for facts, t in zip(episode.states[1:], episode.times[1:], strict=True):
+            u, _ = machine.step(u, State(facts))
+            d = dist[u]
+            if d is None:
+                break
+            if d0 - d > reached:
+                reached, since = d0 - d, t
+        for done in steps[:reached]:
+            self.attempts.pop(done, None)
+        if reached >= len(steps):
+            return False
+        action = steps[reached]
+        self.attempts[action] = self.attempts.get(action, 0) + episode.steps - since
+        known = action.name in self.imaginary.known_names
+        imagined = self.imaginary.origin(action.name) != action.name
+        if known or imagined or self.attempts[action] < patience:
+            return False
+        del self.attempts[action]
+        self.imaginary.fail(action)
+        self.log.append(f"episode {self.episodes}: {action} attempted {patience}+ steps: failed")
+        return True
 
     def _composed(self, episode: Episode) -> Transition | None:
         """Return the run of ``o_f`` that reached ``β``, as one transition.
@@ -372,6 +418,8 @@ class _Callback(BaseCallback):
         self.loop, self.envs, self.eval_env = loop, envs, eval_env
         self.total, self.progress, self.t0 = total, progress, t0
         self.rows: list[dict[str, Any]] = []
+        self.offset = 0
+        self.csv_path: Path | None = None
         self.returns: list[float] = []
         self._ret = 0.0
         self._last_draw = 0.0
@@ -407,7 +455,7 @@ class _Callback(BaseCallback):
         res = evaluate(self.model, self.eval_env, loop.plan.machine, loop.config.eval.episodes)
         recent = loop.successes[-100:]
         row = {
-            "step": self.num_timesteps,
+            "step": self.num_timesteps + self.offset,
             "success_rate": res.success_rate,
             "mean_return": round(res.mean_return, 4),
             "mean_length": res.mean_length,
@@ -420,6 +468,8 @@ class _Callback(BaseCallback):
             "wall_s": round(time.perf_counter() - self.t0, 2),
         }
         self.rows.append(row)
+        if self.csv_path is not None:
+            write_rows(self.csv_path, self.rows)  # the live curve
         return row
 
     def draw(self, force: bool = False) -> None:
@@ -430,10 +480,11 @@ class _Callback(BaseCallback):
             return
         self._last_draw = now
         last = self.rows[-1]["success_rate"] if self.rows else 0.0
-        rate = self.num_timesteps / max(now - self.t0, 1e-9)
+        rate = (self.num_timesteps + self.offset) / max(now - self.t0, 1e-9)
         ops = len(self.loop.imaginary.domain().operators)
+        steps = self.num_timesteps + self.offset
         text = (
-            f"\r{self.num_timesteps}/{self.total} steps {rate:.0f}/s | success {last:.2f} | "
+            f"\r{steps}/{self.total} steps {rate:.0f}/s | success {last:.2f} | "
             f"ops {ops} | plan {self.loop.plan.text()}"
         )
         self.progress.write(text[:160].ljust(160))
@@ -478,6 +529,8 @@ def discover(
     progress: IO[str] | None = None,
     record: IO[str] | None = None,
     constrain_failed: bool = True,
+    controllers: Any = None,
+    csv_path: Path | None = None,
 ) -> Discovery:
     """Run Curiosity-Driven Imagination on ``ipt`` (see the module docstring).
 
@@ -494,6 +547,9 @@ def discover(
     :param record: a stream the symbolic transitions experienced are written to (JSON lines).
     :param constrain_failed: constrain ``o_f`` in ``sigma_im`` (not for an executor whose
         initiation test was false: its operator did not fail, the state was not as planned).
+    :param controllers: the world's scripted controllers (``toward``, ``carry_to``), for the
+        landmark pokes of ``[cdi] explore``.
+    :param csv_path: where to keep the evaluation rows up to date while learning.
     """
     c = config
     torch.set_num_threads(c.sac.torch_threads)
@@ -536,9 +592,17 @@ def discover(
         **sac_kwargs(c),
     )
     callback = _Callback(loop, [env, eval_env], eval_env, c.steps, progress, t0)
+    callback.csv_path = csv_path
+    if c.cdi.explore == "landmarks":
+        callback.offset = _poke(env, model, loop, controllers, c.task.horizon, c.steps)
+        callback.init_callback(model)
+        callback.install(loop.plan)
     written = 0
     try:
-        model.learn(total_timesteps=c.steps, callback=callback, progress_bar=False)
+        if c.steps > callback.offset:
+            model.learn(
+                total_timesteps=c.steps - callback.offset, callback=callback, progress_bar=False
+            )
     finally:
         if progress is not None:
             progress.write("\n")
@@ -546,7 +610,7 @@ def discover(
             for t in loop.recorded[written:]:
                 record.write(json.dumps(transition_to_json(t), separators=(",", ":")) + "\n")
     if not callback.stopped:
-        callback.evaluate()
+        callback.evaluate()  # the last step's (or, after a stop, the same as the last row)
     last = callback.rows[-1]
     policy = LearnedPolicy(model, loop.plan.machine, slots, detector)
     ok = last["success_rate"] >= c.cdi.eta
@@ -556,7 +620,7 @@ def discover(
         Condition(ipt.start.facts),
         ipt.goal,
         policy,
-        int(model.num_timesteps),
+        int(model.num_timesteps) + callback.offset,
         float(last["success_rate"]),
         loop.plan,
         loop.imaginary,
@@ -565,6 +629,51 @@ def discover(
         loop.ever_planned,
         ipt.failed,
     )
+
+
+def _poke(
+    env: RewardMachineWrapper,
+    model: Any,
+    loop: _Loop,
+    controllers: Any,
+    horizon: int,
+    budget: int,
+    wait: int = 5,
+) -> int:
+    """Run the landmark pokes of :mod:`cdi_rl.exploration` into ``T_k`` and the replay buffer.
+
+    :returns: the env steps taken.
+    """
+    from cdi_rl.envs.controllers import Controllers
+    from cdi_rl.exploration import pokes
+
+    ctl = controllers if controllers is not None else Controllers()
+    obs, _ = env.reset()
+    steps = 0
+    grip = 1.0 if obs[field_slice("gripper_closed")][0] > 0.5 else -1.0
+    buf = model.replay_buffer
+    for poke in pokes(np.asarray(obs[: len(obs) - env.slots])):
+        obs, _ = env.reset()
+        policy = poke.policy(ctl, grip)
+        ret = 0.0
+        for _ in range(horizon):
+            if steps >= budget // 2:
+                break
+            action = policy(obs[: len(obs) - env.slots])
+            nxt, reward, terminated, truncated, info = env.step(action)
+            steps += 1
+            ret += float(reward)
+            info = {**info, "TimeLimit.truncated": truncated and not terminated}
+            done = np.array([terminated or truncated])
+            buf.add(obs[None], nxt[None], action[None], np.array([reward]), done, [info])
+            obs = nxt
+            if terminated or truncated or policy.waited >= wait:
+                break
+        env.reset()  # closes the episode in T_k
+        if loop.end_episodes([ret]):
+            env.set_machine(loop.plan.machine)
+    loop.replan()
+    return steps
 
 
 def _abstract(ipt: StretchIPT, length: float) -> Operator:

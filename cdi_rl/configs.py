@@ -220,9 +220,13 @@ class CDIConfig:
     """``f_p``: re-plan at episodes ``0, s, s·b, s·b², ...`` (``b`` this ratio) ..."""
     replan_scale: float = 1.0
     """... with ``s`` this first episode."""
-    replan_on_change: int = 10
-    """Also re-plan when ``sigma_im`` changed and this many episodes passed since the last
-    plan (0: only on the schedule)."""
+    replan_on_change: int = 1_000
+    """Also re-plan when ``sigma_im`` changed and this many env steps passed since the last
+    plan (0: only on the schedule). An ENHSP call costs about a second (JVM start)."""
+    patience: int = 3_000
+    """Env steps a *learned* operator of the imagined plan may be attempted in all without
+    being achieved before it counts as failed (0: never). Known operators and hypotheses are
+    left to the θ rule."""
     slots: int = 10
     """Width of the machine one-hot: the longest imagined plan used has ``slots - 2`` steps."""
     hypotheses: bool = True
@@ -233,8 +237,10 @@ class CDIConfig:
     """The unified-planning engine of the imaginary plans."""
     planner_timeout: float = 30.0
     """Seconds per imaginary plan."""
-    adapt_episodes: int = 20
-    """Episodes of the discovered executor's policy checked before it is kept (hybrid run)."""
+    explore: Literal["landmarks", "none"] = "landmarks"
+    """``"landmarks"``: before learning, poke every perceived landmark from ``s_f``
+    (:mod:`cdi_rl.exploration`; the steps count towards the budget); ``"none"``: curiosity
+    alone."""
 
     def __post_init__(self) -> None:
         _check(0.0 < self.eta <= 1.0, "cdi.eta must lie in (0, 1]")

@@ -147,6 +147,18 @@ class Waypoints:
 
     frames: Mapping[str, tuple[int, ...]] = field(default_factory=lambda: dict(DEFAULT_FRAMES))
 
+    @staticmethod
+    def hits(
+        entries: Sequence[Entry], add: frozenset[Atom], delete: frozenset[Atom]
+    ) -> np.ndarray | None:
+        """Return the observations of the entries into the checkpoint (``None``: none)."""
+
+        def holds(facts: frozenset[Atom]) -> bool:
+            return add <= facts and not (delete & facts)
+
+        found = [e.obs for e in entries if holds(e.facts) and not holds(e.previous)]
+        return np.vstack(found) if found else None
+
     def waypoint(
         self, entries: Sequence[Entry], add: frozenset[Atom], delete: frozenset[Atom]
     ) -> tuple[str, np.ndarray] | None:
@@ -154,14 +166,12 @@ class Waypoints:
 
         ``None`` when no entry reached it.
         """
-
-        def holds(facts: frozenset[Atom]) -> bool:
-            return add <= facts and not (delete & facts)
-
-        hits = [e.obs for e in entries if holds(e.facts) and not holds(e.previous)]
-        if not hits:
+        obs = self.hits(entries, add, delete)
+        if obs is None:
             return None
-        obs = np.vstack(hits)
+        return self._tightest(obs)
+
+    def _tightest(self, obs: np.ndarray) -> tuple[str, np.ndarray] | None:
         best: tuple[float, str, np.ndarray] | None = None
         for name, cols in self.frames.items():
             pts = obs[:, list(cols)]
@@ -184,24 +194,28 @@ class Waypoints:
     ) -> tuple[np.ndarray, np.ndarray, tuple[tuple[int, ...], ...]]:
         """Return points, leg lengths and frame columns for a plan's checkpoints, in order.
 
-        A checkpoint without a waypoint gets a NaN point and a leg of 1; a leg's length is
-        measured from the previous waypoint in the same frame (or from ``origin``, the start
-        observation), at least ``min_leg``.
+        A checkpoint without a waypoint gets a NaN point and a leg of 1. A leg's length is the
+        distance, in the waypoint's frame, from where the agent was when it reached the previous
+        checkpoint (the mean of those entries; ``origin``, the start observation, for the first)
+        to the waypoint, at least ``min_leg``.
         """
         names = list(self.frames)
         default = self.frames[names[0]]
         points, legs, cols = [], [], []
-        previous: dict[str, np.ndarray] = {n: origin[list(c)] for n, c in self.frames.items()}
+        before = np.asarray(origin, dtype=np.float64)[None, :]
         for add, delete in steps:
-            found = self.waypoint(entries, add, delete)
-            if found is None:
+            obs = self.hits(entries, add, delete)
+            found = None if obs is None else self._tightest(obs)
+            if found is None or obs is None:
                 points.append(np.full(len(default), np.nan))
                 legs.append(1.0)
                 cols.append(tuple(default))
                 continue
             name, point = found
+            frame = list(self.frames[name])
+            start = before[:, frame].mean(axis=0)
             points.append(point)
-            legs.append(max(float(np.linalg.norm(point - previous[name])), min_leg))
-            cols.append(tuple(self.frames[name]))
-            previous[name] = point
+            legs.append(max(float(np.linalg.norm(point - start)), min_leg))
+            cols.append(tuple(frame))
+            before = obs
         return np.array(points, dtype=np.float64), np.array(legs), tuple(cols)

@@ -388,6 +388,8 @@ class HybridAgent:
                 progress=self.progress,
                 record=record,
                 constrain_failed=result.status != "not_applicable",
+                controllers=self.controllers,
+                csv_path=folder / "eval.csv" if folder is not None else None,
             )
         finally:
             if record is not None:

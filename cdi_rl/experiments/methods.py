@@ -111,16 +111,23 @@ def train_method(spec: RunSpec, out: Path) -> list[Row]:
     return read_eval_csv(out / "eval.csv")
 
 
-# ------------------------------------------------------------------------------------------
-# BIMODEL (CDI) -- PLACEHOLDER TO REWIRE.
-# CDI's loop (Algorithm 2) is being written as ``cdi_rl.cdi.adapt_run`` (issue 9). Until it
-# lands, ``bimodel`` is cdi-train's ``bimodel`` preset (ICM + the oracle's imagined-plan
-# machine, CRM, dense shaping). Replace the body of ``_bimodel`` with the call to
-# ``adapt_run``; it must return the evaluation rows like every method.
-# ------------------------------------------------------------------------------------------
-def _bimodel(spec: RunSpec, out: Path) -> list[Row]:
-    """Run CDI (the paper's Bi-Model): for now cdi-train's ``bimodel`` preset (see above)."""
-    return train_method(spec, out)
+def cdi_method(spec: RunSpec, out: Path) -> list[Row]:
+    """Run the hybrid agent and CDI (``cdi_rl.adapt.adapt_run``) with the method's preset.
+
+    Every method but ``her`` goes through the same loop (same world, executors, failure,
+    imaginary domain, budget and stop at ``[cdi] eta``); the presets differ in the reward:
+    ``bimodel`` ICM + imagined-plan machine, ``prm`` the machine without ICM, ``icm`` curiosity
+    and the sparse ``β`` machine, ``sac`` the sparse machine alone.
+    """
+    from cdi_rl.adapt import adapt_run
+
+    keep = ("step", "success_rate", "mean_return", "mean_length", "train_success", "wall_s")
+    rows = [{k: r[k] for k in keep if k in r} for r in adapt_run(spec.config, out)]
+    with (out / "eval.csv").open("w", newline="", encoding="utf-8") as f:
+        writer = csv.DictWriter(f, fieldnames=list(keep))
+        writer.writeheader()
+        writer.writerows(rows)
+    return read_eval_csv(out / "eval.csv")
 
 
 def _her(spec: RunSpec, out: Path) -> list[Row]:
@@ -131,10 +138,11 @@ def _her(spec: RunSpec, out: Path) -> list[Row]:
 
 
 for _method in (
-    Method("bimodel", "bimodel", _bimodel, "CDI: ICM + imagined-plan reward machine"),
-    Method("prm", "prm", train_method, "imagined-plan reward machine, no ICM"),
-    Method("icm", "icm", train_method, "ICM on the sparse effects reward, no machine"),
-    Method("sac", "sac", train_method, "plain SAC on the sparse effects reward"),
+    Method("bimodel", "bimodel", cdi_method, "CDI: ICM + imagined-plan reward machine"),
+    Method("prm", "prm", cdi_method, "CDI's imagined-plan reward machine, no ICM"),
+    Method("icm", "icm", cdi_method, "ICM on the sparse effects reward, no machine"),
+    Method("sac", "sac", cdi_method, "plain SAC on the sparse effects reward"),
     Method("her", "sac", _her, "goal-conditioned SAC + HER on the effects"),
+    Method("prm-oracle", "prm", train_method, "cdi-train prm: the oracle's plan (knows the trick)"),
 ):
     register_method(_method)

@@ -123,3 +123,34 @@ def test_wrapper_keeps_its_observation_space_when_the_machine_changes() -> None:
     assert info["rm_version"] == 1 and isinstance(info["symbolic_state"], State)
     with pytest.raises(ValueError, match="slots"):
         env.set_machine(chain("a", "b", "c", "d", "e", "f"))
+
+
+@pytest.mark.parametrize(
+    ("novelty", "marks"),
+    [("locked", {"lock"}), ("lightoff", {"switch"}), ("hole", {"hole"}), ("base", set())],
+)
+def test_landmarks_are_the_perceived_objects(novelty: str, marks: set[str]) -> None:
+    from cdi_rl.exploration import landmarks
+
+    obs, _ = make_world("tabletop", novelty).reset(seed=0)
+    assert set(landmarks(obs)) == marks | {"pick_bin", "drop_bin"}
+
+
+def test_a_poke_of_the_lock_zone_unlocks_the_door_and_the_same_pokes_everywhere() -> None:
+    from cdi_rl.envs import Controllers
+    from cdi_rl.exploration import pokes
+
+    env = make_world("tabletop", "locked").unwrapped
+    failed = run_plan(env, base_plan(), FACTS, seed=0).failed
+    assert failed is not None
+    obs, _ = env.reset(options={"snapshot": failed.snapshot})
+    all_pokes = list(pokes(obs))
+    assert len(all_pokes) == 3 * 4  # lock, pick_bin, drop_bin x 2 approaches x toggle or not
+    lock = next(p for p in all_pokes if p.landmark == "lock" and not p.toggle)
+    policy = lock.policy(Controllers(), 1.0)
+    for _ in range(60):
+        obs, *_ = env.step(policy(obs))
+        if policy.waited >= 0:
+            break
+    facts = FACTS(obs).facts
+    assert parse_atom("locked(door)") not in facts and parse_atom("grasped(can)") in facts

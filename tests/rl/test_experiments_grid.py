@@ -56,7 +56,7 @@ def test_the_grid_and_each_runs_config(tmp_path: Path) -> None:
 
 
 def test_every_method_is_registered() -> None:
-    assert method_names() == ("bimodel", "prm", "icm", "sac", "her")
+    assert method_names() == ("bimodel", "prm", "icm", "sac", "her", "prm-oracle")
     assert get_method("her").preset == "sac"
 
 
