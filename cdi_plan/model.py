@@ -9,7 +9,7 @@ unknown). Numbers are exact: ``int`` or :class:`fractions.Fraction`.
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import ItemsView, Iterable, Iterator, KeysView, Mapping, ValuesView
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -121,6 +121,18 @@ class FluentMap(Mapping[Atom, Number]):
 
     def __iter__(self) -> Iterator[Atom]:
         return iter(self._data)
+
+    def keys(self) -> KeysView[Atom]:
+        """Return the fluents (the dict's own view: set operations run in C)."""
+        return self._data.keys()
+
+    def items(self) -> ItemsView[Atom, Number]:
+        """Return the ``(fluent, value)`` pairs (the dict's own view)."""
+        return self._data.items()
+
+    def values(self) -> ValuesView[Number]:
+        """Return the values (the dict's own view)."""
+        return self._data.values()
 
     def __len__(self) -> int:
         return len(self._data)

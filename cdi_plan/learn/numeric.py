@@ -7,9 +7,11 @@ bound ``x >= min`` / ``x <= max`` and the relational bounds ``x ± y >= m`` / ``
 ``y`` another fluent of the operator or a product of two, the bounds taken from the pre-states.
 The candidate that is tight in the most distinct pre-states is kept, provided the data shows it
 matters: a failed execution violates it, or, were it not a precondition, the observed states
-would show at least ``min_evidence`` executions beyond it, and show none (see
-:class:`~cdi_plan.learn.numeric_model._Support`). Without such evidence the direction stays
-unbounded.
+would show at least ``min_evidence`` executions beyond it, and show none (see :func:`_best`).
+Without such evidence the direction stays unbounded, with one exception: a relational *guard* (a
+relation, bound 0, between fluents the operator does not change, such as ``x + y >= d``) whose
+other side the walks went past without executing the operator there is closed at the farthest
+executed value (:func:`_far_sides`).
 
 ``safe`` mode instead keeps every bound that holds on the data (box and pairwise sums and
 differences of all fluents: an octagon around the observed pre-states, in the spirit of N-SAM's
@@ -27,7 +29,7 @@ from fractions import Fraction
 import numpy as np
 
 from cdi_plan.learn.lifting import Lifter
-from cdi_plan.learn.numeric_fit import monomial_matrix
+from cdi_plan.learn.numeric_fit import feature_matrix, monomial_columns
 from cdi_plan.model import Atom, FluentMap, State
 from cdi_plan.numeric import Expr, Monomial, NumericCondition
 
@@ -81,13 +83,12 @@ class NumericRows:
             out = cached[2]
         else:
             out = []
-        liftings: dict[tuple[tuple[str, ...], Atom], tuple[Atom, ...]] = {}
-        lifters: dict[tuple[str, ...], Lifter] = {}
+        liftings: dict[tuple[str, ...], tuple[Lifter, dict[Atom, tuple[Atom, ...]]]] = {}
         for args, pre, post in self.rows[len(out) :]:
-            lifter = lifters.get(args)
-            if lifter is None:
-                lifter = lifters[args] = Lifter(args, constants)
-            out.append((_lifted(lifter, pre, liftings), _lifted(lifter, post, liftings)))
+            known = liftings.get(args)
+            if known is None:
+                known = liftings[args] = (Lifter(args, constants), {})
+            out.append((_lifted(*known, pre), _lifted(*known, post)))
         self._cache = (constants, self._replaced, out)
         return list(out)
 
@@ -96,7 +97,15 @@ def changed_fluents(rows: Sequence[tuple[Values, Values]]) -> list[Atom]:
     """Return the lifted fluents whose value differs before and after in some row."""
     out: set[Atom] = set()
     for pre, post in rows:
-        out.update(f for f in pre.keys() | post.keys() if pre.get(f) != post.get(f))
+        known = 0
+        for f, v in post.items():
+            before = pre.get(f)
+            if before is not None:
+                known += 1
+            if before != v:
+                out.add(f)
+        if known != len(pre):  # fluents known before only
+            out.update(pre.keys() - post.keys())
     return sorted(out)
 
 
@@ -110,21 +119,15 @@ def common_features(rows: Sequence[tuple[Values, Values]]) -> list[Atom]:
     return sorted(common)
 
 
-def _lifted(
-    lifter: Lifter,
-    fluents: FluentMap,
-    memo: dict[tuple[tuple[str, ...], Atom], tuple[Atom, ...]],
-) -> Values:
-    """Lift the fluents of one row (``memo`` caches the liftings of a fluent per grounding)."""
+def _lifted(lifter: Lifter, memo: dict[Atom, tuple[Atom, ...]], fluents: FluentMap) -> Values:
+    """Lift the fluents of one row (``memo`` caches the liftings of a fluent by this lifter)."""
     out: Values = {}
-    args = tuple(lifter.binding.values())
     for fluent, value in fluents.items():
-        key = (args, fluent)
-        lifted = memo.get(key)
+        lifted = memo.get(fluent)
         if lifted is None:
-            lifted = memo[key] = tuple(lifter.lift(fluent))
+            lifted = memo[fluent] = tuple(lifter.lift(fluent))
         if lifted:
-            v = Fraction(value)
+            v = value if type(value) is Fraction else Fraction(value)
             for atom in lifted:
                 out[atom] = v
     return out
@@ -166,17 +169,25 @@ def choose_conditions(
     *,
     safe: bool = False,
     min_evidence: float = 3.0,
+    base: np.ndarray | None = None,
+    changes: Callable[[Atom], bool] = lambda _: True,
 ) -> tuple[NumericCondition, ...]:
     """Return the numeric preconditions the rows support (see the module docstring).
 
     :param monos: the monomials over the features known in every pre-state (degree 1 first).
     :param dynamic: whether a lifted fluent is changed by some action.
     :param grounded: the evidence; ``None`` with ``safe``.
+    :param changes: whether a lifted fluent is changed by this operator (guards are bounds on
+        fluents it leaves alone).
+    :param base: ``feature_matrix`` of the pre-states over ``common_features(rows)``, if known.
     """
     pres = [pre for pre, _ in rows]
     if not pres or not monos:
         return ()
-    data = monomial_matrix(pres, common_features(rows), monos)
+    features = common_features(rows)
+    if base is None:
+        base = feature_matrix(pres, features)
+    data = monomial_columns(base, features, monos)
     exact = _ExactRows(pres, monos)
     cands = _candidates(monos, dynamic, safe, data)
     if safe:
@@ -194,7 +205,56 @@ def choose_conditions(
         cands.remove(cand)
         mask &= _satisfies(cand, bound, grounded.values)
         fmask &= _satisfies(cand, bound, grounded.failed)
-    return _finish(chosen, monos)
+    far = _far_sides(chosen, monos, changes, exact, grounded.values[mask])
+    return _finish(chosen + far, monos)
+
+
+_FLIP = {">=": "<=", "<=": ">="}
+
+
+def _far_sides(
+    chosen: Sequence[tuple[_Candidate, Fraction]],
+    monos: Sequence[Monomial],
+    changes: Callable[[Atom], bool],
+    exact: _ExactRows,
+    visited: np.ndarray,
+) -> list[tuple[_Candidate, Fraction]]:
+    """Close the open side of relational guards that the walks went past.
+
+    A guard is a chosen relation (a bound of 0) between two or more monomials, none of whose
+    fluents the operator changes: ``x + y >= d``, a rescue within reach. A bound on what the
+    operator changes is a resource or range check (``value + 1 <= max_int``, ``fuel >= distance
+    * burn``) whose other side the effect looks after; a bound with an offset taken from the data
+    (``d + x <= 7``) is no relation worth extending.
+
+    When a guard's other side was not chosen, but some sampled grounding that satisfies the
+    chosen bounds (``visited``) lies beyond the farthest executed value of the guard's
+    expression, the data never showed the operator applicable out there: too little evidence for
+    a precondition of its own (``min_evidence``), enough to take the safe side. That side is
+    bounded at the farthest executed value, as a convex hull would be, but along the relation,
+    so that it moves with the problem's values instead of copying them. Where the executions
+    reach as far as anything visited (``onboard <= zoom-limit``, flown with ``onboard = 0``),
+    the guard stays one-sided.
+    """
+    have = {(c.coefs, c.op) for c, _ in chosen}
+    have |= {(_negated(c.coefs), _FLIP[c.op]) for c, _ in chosen}
+    out = []
+    for cand, near in chosen:
+        far = _Candidate(cand.coefs, _FLIP[cand.op], False)
+        if len(cand.coefs) < 2 or near != 0 or (far.coefs, far.op) in have:
+            continue
+        if any(changes(f) for j, _ in cand.coefs for f in monos[j]):
+            continue
+        bound = _bound(far, exact)
+        if _satisfies(far, bound, visited).all():
+            continue
+        have |= {(far.coefs, far.op), (_negated(far.coefs), cand.op)}
+        out.append((far, bound))
+    return out
+
+
+def _negated(coefs: tuple[tuple[int, int], ...]) -> tuple[tuple[int, int], ...]:
+    return tuple((j, -c) for j, c in coefs)
 
 
 class _ExactRows:
@@ -220,13 +280,36 @@ class _ExactRows:
 def _candidates(
     monos: Sequence[Monomial], dynamic: Callable[[Atom], bool], safe: bool, data: np.ndarray
 ) -> list[_Candidate]:
-    singles = [j for j, m in enumerate(monos) if len(m) == 1]
+    exprs = _expressions(monos, dynamic, safe)
+    if not exprs:
+        return []
+    vectors = np.zeros((data.shape[1], len(exprs)))
+    for e, coefs in enumerate(exprs):
+        for j, c in coefs:
+            vectors[j, e] = c
+    values = data @ vectors
+    lows, highs = values.min(axis=0).tolist(), values.max(axis=0).tolist()
     out: list[_Candidate] = []
+    for coefs, low, high in zip(exprs, lows, highs, strict=True):
+        key = tuple(sorted(coefs))
+        for op, extreme in ((">=", low), ("<=", high)):
+            out.append(_Candidate(key, op, False))
+            if len(coefs) > 1 and not safe and (extreme > 0 if op == ">=" else extreme < 0):
+                out.append(_Candidate(key, op, True))
+    return list(dict.fromkeys(out))
+
+
+def _expressions(
+    monos: Sequence[Monomial], dynamic: Callable[[Atom], bool], safe: bool
+) -> list[tuple[tuple[int, int], ...]]:
+    """Return the candidate left-hand sides as ``(monomial index, +1/-1)`` terms."""
+    singles = [j for j, m in enumerate(monos) if len(m) == 1]
+    exprs: list[tuple[tuple[int, int], ...]] = []
     for i in singles:
         x = monos[i][0]
         if not safe and not dynamic(x):
             continue
-        exprs: list[tuple[tuple[int, int], ...]] = [((i, 1),)]
+        exprs.append(((i, 1),))
         for j, m in enumerate(monos):
             if j != i and x not in m and not (safe and len(m) > 1):
                 exprs += [((i, 1), (j, 1)), ((i, 1), (j, -1))]
@@ -234,20 +317,7 @@ def _candidates(
             for j, k in itertools.combinations([j for j in singles if j != i], 2):
                 for sj, sk in itertools.product((1, -1), repeat=2):
                     exprs.append(((i, 1), (j, sj), (k, sk)))
-        for coefs in exprs:
-            for op in (">=", "<="):
-                out.append(_Candidate(tuple(sorted(coefs)), op, False))
-                extreme = _extreme(coefs, op, data)
-                if len(coefs) > 1 and not safe and (extreme > 0 if op == ">=" else extreme < 0):
-                    out.append(_Candidate(tuple(sorted(coefs)), op, True))
-    return list(dict.fromkeys(out))
-
-
-def _extreme(coefs: Sequence[tuple[int, int]], op: str, data: np.ndarray) -> float:
-    values = np.zeros(len(data))
-    for j, c in coefs:
-        values = values + c * data[:, j]
-    return float(np.min(values) if op == ">=" else np.max(values))
+    return exprs
 
 
 def _bound(cand: _Candidate, exact: _ExactRows) -> Fraction:
@@ -282,7 +352,8 @@ def _best(
     width = data.shape[1]
     vectors = np.stack([c.vector(width) for c in cands], axis=1)  # width x C
     lower = np.array([c.op == ">=" for c in cands])
-    extremes = np.where(lower, (data @ vectors).min(axis=0), (data @ vectors).max(axis=0))
+    projected = data @ vectors
+    extremes = np.where(lower, projected.min(axis=0), projected.max(axis=0))
     bounds = np.where([c.snapped for c in cands], 0.0, extremes)
     slack = 1e-9 * np.maximum(1.0, np.abs(bounds))
     scores = np.zeros(len(cands))

@@ -21,7 +21,14 @@ import numpy as np
 from cdi_plan.model import Atom
 from cdi_plan.numeric import Expr, Monomial, NumericEffect
 
-__all__ = ["Fit", "fit_effect", "monomial_columns", "monomial_matrix", "monomials"]
+__all__ = [
+    "Fit",
+    "feature_matrix",
+    "fit_effect",
+    "monomial_columns",
+    "monomial_matrix",
+    "monomials",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -45,19 +52,23 @@ def fit_effect(
     target: Atom,
     observations: Sequence[tuple[dict[Atom, Fraction], dict[Atom, Fraction]]],
     features: Sequence[Atom],
+    base: np.ndarray | None = None,
 ) -> Fit | None:
     """Return the simplest effect on ``target`` consistent with every observation, or ``None``.
 
     :param observations: ``(pre-state values, post-state values)`` of lifted fluents; those where
         ``target`` is unknown after are ignored.
     :param features: lifted fluents known in every pre-state (the effect may use them).
+    :param base: ``feature_matrix`` of all the observations' pre-states, if already computed.
     """
     monos = monomials(features)
     rows = [(pre, post) for pre, post in observations if post.get(target) is not None]
     if not rows:
         return None
     assign_only = any(pre.get(target) is None for pre, _ in rows)
-    matrix = monomial_matrix([pre for pre, _ in rows], features, monos)
+    if base is None or len(rows) != len(observations):
+        base = feature_matrix([pre for pre, _ in rows], features)
+    matrix = monomial_columns(base, features, monos)
     after = [post[target] for _, post in rows]
     before = [pre.get(target, Fraction(0)) for pre, _ in rows]
     targets = {
@@ -81,12 +92,16 @@ def fit_effect(
     return None
 
 
+def feature_matrix(pres: Sequence[dict[Atom, Fraction]], features: Sequence[Atom]) -> np.ndarray:
+    """Return the float values of ``features`` in each pre-state (one row per pre-state)."""
+    return np.array([[float(p[f]) for f in features] for p in pres]).reshape(len(pres), -1)
+
+
 def monomial_matrix(
     pres: Sequence[dict[Atom, Fraction]], features: Sequence[Atom], monos: Sequence[Monomial]
 ) -> np.ndarray:
     """Return the float values of ``monos`` (built from ``features``) in each pre-state."""
-    base = np.array([[float(p[f]) for f in features] for p in pres]).reshape(len(pres), -1)
-    return monomial_columns(base, features, monos)
+    return monomial_columns(feature_matrix(pres, features), features, monos)
 
 
 def monomial_columns(

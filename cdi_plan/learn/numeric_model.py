@@ -9,7 +9,7 @@ evidence into numeric preconditions, numeric effects and notes for the report.
 from __future__ import annotations
 
 import random
-from collections.abc import Iterator
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass, field
 from fractions import Fraction
 
@@ -18,17 +18,43 @@ import numpy as np
 from cdi_plan.learn.accumulators import Accumulator
 from cdi_plan.learn.numeric import Grounded, changed_fluents, choose_conditions, common_features
 from cdi_plan.learn.numeric_fit import (
+    feature_matrix,
     fit_effect,
     monomial_columns,
     monomial_matrix,
     monomials,
 )
-from cdi_plan.model import Atom, State, Transition, is_variable
+from cdi_plan.model import Atom, FluentMap, State, Transition, is_variable
 from cdi_plan.numeric import Monomial, NumericCondition, NumericEffect
 
 __all__ = ["Evidence", "NumericModel", "numeric_model"]
 
-_Index = dict[str, list[tuple[tuple[str, ...], Fraction]]]
+_Index = Mapping[str, Collection[tuple[str, ...]]]
+"""Atom arguments by name: a list for facts, a dict (arguments to float value) for fluents."""
+_NONE: dict[tuple[str, ...], float] = {}
+
+
+@dataclass(slots=True)
+class _Sample:
+    """A sampled pre-state with the operator (accumulator id) and grounding executed there."""
+
+    state: State
+    operator: int
+    args: tuple[str, ...]
+    _facts: _Index | None = None
+    _fluents: dict[str, dict[tuple[str, ...], float]] | None = None
+
+    def indexes(self) -> tuple[_Index, dict[str, dict[tuple[str, ...], float]]]:
+        """Return the facts and the float fluent values by name (built once, when first asked)."""
+        if self._facts is None or self._fluents is None:
+            facts: dict[str, list[tuple[str, ...]]] = {}
+            for a in self.state.facts:
+                facts.setdefault(a.name, []).append(a.args)
+            fluents: dict[str, dict[tuple[str, ...], float]] = {}
+            for f, v in self.state.fluents.items():
+                fluents.setdefault(f.name, {})[f.args] = float(v)
+            self._facts, self._fluents = facts, fluents
+        return self._facts, self._fluents
 
 
 @dataclass(slots=True)
@@ -42,7 +68,7 @@ class Evidence:
     pool_size: int = 500
     dynamic: set[str] = field(default_factory=set)
     decreased: set[str] = field(default_factory=set)
-    pool: list[tuple[State, int, tuple[str, ...], _Index, _Index]] = field(default_factory=list)
+    pool: list[_Sample] = field(default_factory=list)
     failures: dict[str, list[tuple[tuple[str, ...], State]]] = field(default_factory=dict)
     seen: int = 0
     _rng: random.Random = field(default_factory=lambda: random.Random(0))
@@ -57,23 +83,35 @@ class Evidence:
 
         :param operator: an id of the operator (accumulator) the transition was learned by.
         """
-        s, s2 = t.state, t.next_state
-        if not s.fluents and not s2.fluents:
+        pre, post = t.state.fluents, t.next_state.fluents
+        if not pre and not post:
             return
-        for f in s.fluents.keys() | s2.fluents.keys():
-            before, after = s.value(f), s2.value(f)
-            if before != after:
-                self.dynamic.add(f.name)
-                if before is None or after is None or after < before or f.arity:
-                    self.decreased.add(f.name)
+        if pre != post:
+            self._changes(pre, post)
         self.seen += 1
-        entry = (s, operator, args, _facts_index(s), _index(s))
         if len(self.pool) < self.pool_size:
-            self.pool.append(entry)
+            self.pool.append(_Sample(t.state, operator, args))
             return
         j = self._rng.randrange(self.seen)
         if j < self.pool_size:
-            self.pool[j] = entry
+            self.pool[j] = _Sample(t.state, operator, args)
+
+    def _changes(self, pre: FluentMap, post: FluentMap) -> None:
+        """Record the names of the fluents that differ between ``pre`` and ``post``."""
+        dynamic, decreased = self.dynamic, self.decreased
+        known = 0
+        for f, after in post.items():
+            before = pre.get(f)
+            if before is not None:
+                known += 1
+            if before != after and f.name not in decreased:
+                dynamic.add(f.name)
+                if before is None or after < before or f.arity:
+                    decreased.add(f.name)
+        if known != len(pre):  # fluents that became unknown
+            gone = {f.name for f in pre.keys() - post.keys()}
+            dynamic |= gone
+            decreased |= gone
 
     def is_accumulator(self, name: str) -> bool:
         """Return whether ``name`` is nullary and only ever increased.
@@ -105,24 +143,27 @@ class Evidence:
             if free:
                 binders.append(f)
                 covered |= free
-        compiled = [(f.name, f.args) for f in features]
+        target, arity = id(acc), len(variables)
         values: list[list[float]] = []
         executed: list[bool] = []
-        for state, op, args, facts, fluents in self.pool:
-            fl = state.fluents
+        for sample in self.pool:
+            facts, fluents = sample.indexes()
+            mine = sample.operator == target
+            columns = [(fluents.get(f.name, _NONE), f.args) for f in features]
             for binding in _bindings(pre, facts, {}):
                 for full in _bindings(binders, fluents, binding):
-                    if len(full) != len(variables):
+                    if len(full) != arity:
                         continue
+                    get = full.get
                     row = []
-                    for name, fargs in compiled:
-                        v = fl.get(Atom(name, tuple(full.get(t, t) for t in fargs)))
+                    for column, fargs in columns:
+                        v = column.get(tuple(map(get, fargs, fargs)))
                         if v is None:
                             break
-                        row.append(float(v))
+                        row.append(v)
                     else:
                         values.append(row)
-                        executed.append(op == id(acc) and args == tuple(full[v] for v in order))
+                        executed.append(mine and sample.args == tuple(map(get, order)))
         return np.array(values, dtype=float).reshape(len(values), len(features)), executed
 
     def failed_values(
@@ -147,47 +188,38 @@ def _ground(atom: Atom, binding: dict[str, str]) -> Atom:
     return Atom(atom.name, tuple(binding.get(t, t) for t in atom.args))
 
 
-def _facts_index(state: State) -> _Index:
-    out: _Index = {}
-    for a in state.facts:
-        out.setdefault(a.name, []).append((a.args, Fraction(1)))
-    return out
+def _bindings(patterns: list[Atom], index: _Index, partial: dict[str, str]) -> list[dict[str, str]]:
+    """Return every extension of ``partial`` that makes all ``patterns`` match atoms of ``index``.
 
-
-def _index(state: State) -> _Index:
-    out: _Index = {}
-    for f, v in state.fluents.items():
-        out.setdefault(f.name, []).append((f.args, Fraction(v)))
-    return out
-
-
-def _bindings(
-    patterns: list[Atom], index: _Index, partial: dict[str, str]
-) -> Iterator[dict[str, str]]:
-    """Yield every extension of ``partial`` that makes all ``patterns`` match atoms of ``index``."""
-    if not patterns:
-        yield partial
-        return
-    head, rest = patterns[0], patterns[1:]
-    terms = head.args
-    for args, _ in index.get(head.name, ()):
-        if len(args) != len(terms):
-            continue
-        binding = partial
-        for term, obj in zip(terms, args, strict=True):
-            if term[0] != "?":
-                if term != obj:
-                    break
-                continue
-            bound = binding.get(term)
-            if bound is None:
-                if binding is partial:
-                    binding = dict(partial)
-                binding[term] = obj
-            elif bound != obj:
-                break
-        else:
-            yield from _bindings(rest, index, binding)
+    The extensions come in the order of a depth-first search (pattern by pattern, atoms in index
+    order), built breadth-first.
+    """
+    frontier = [partial]
+    for head in patterns:
+        terms, width = head.args, len(head.args)
+        candidates = [args for args in index.get(head.name, ()) if len(args) == width]
+        extended = []
+        for base in frontier:
+            for args in candidates:
+                binding = base
+                for term, obj in zip(terms, args, strict=True):
+                    if term[0] != "?":
+                        if term != obj:
+                            break
+                        continue
+                    bound = binding.get(term)
+                    if bound is None:
+                        if binding is base:
+                            binding = dict(base)
+                        binding[term] = obj
+                    elif bound != obj:
+                        break
+                else:
+                    extended.append(binding)
+        if not extended:
+            return []
+        frontier = extended
+    return frontier
 
 
 def _boolean_holds(pre: frozenset[Atom], binding: dict[str, str], state: State) -> bool:
@@ -220,19 +252,22 @@ def numeric_model(
     if not rows:
         return NumericModel()
     features = common_features(rows)
+    base = feature_matrix([pre for pre, _ in rows], features)
     effects, notes = [], []
-    for target in changed_fluents(rows):
-        fit = fit_effect(target, rows, features)
+    changed = changed_fluents(rows)
+    for target in changed:
+        fit = fit_effect(target, rows, features, base)
         if fit is None:
             notes.append(f"no consistent numeric effect on {target}: left out")
             continue
         effects.append(fit.effect)
         if not fit.determined:
             notes.append(f"{target}: effect fitted on {fit.rows} observation(s) only")
+    gating = features
     if not safe:  # metrics such as total-cost never gate an action
-        features = [f for f in features if not evidence.is_accumulator(f.name)]
-    monos = monomials(features)
-    grounded = None if safe else _grounded(evidence, acc, action, features, monos)
+        gating = [f for f in features if not evidence.is_accumulator(f.name)]
+    monos = monomials(gating)
+    grounded = None if safe else _grounded(evidence, acc, action, gating, monos)
     conditions = choose_conditions(
         rows,
         monos,
@@ -240,6 +275,8 @@ def numeric_model(
         grounded,
         safe=safe,
         min_evidence=min_evidence,
+        base=base,
+        changes=set(changed).__contains__,
     )
     return NumericModel(conditions, tuple(effects), tuple(notes))
 

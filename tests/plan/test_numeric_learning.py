@@ -145,6 +145,54 @@ def test_failures_are_evidence_for_a_numeric_precondition() -> None:
     )
 
 
+def _reach_walk(past: int) -> list[Transition]:
+    """Transitions of ``grab`` (needs ``0 <= pos - target <= 2``) and ``step`` (``pos += 1``).
+
+    For each of six targets, every offset ``pos - target`` from -10 to 2 is visited 10 times
+    (``grab`` taken twice where it applies), offset 3 ``past`` times: at that rate, too few
+    visits to show the upper side as a precondition (1.2 grabs expected there, 3 needed).
+    """
+    out = []
+    for target in range(-12, 12, 4):
+        for offset in [*range(-10, 3), *[3] * past]:
+            for i in range(10 if offset <= 2 else 1):
+                s = S(pos__r=target + offset, target__t=target)
+                if 0 <= offset <= 2 and i % 5 == 0:
+                    after = State(s.facts | {parse_atom("(held t)")}, s.fluents)
+                    out.append(Transition(s, after, Atom("grab", ("r", "t"))))
+                else:
+                    after = S(pos__r=target + offset + 1, target__t=target)
+                    out.append(Transition(s, after, Atom("step", ("r",))))
+    return out
+
+
+def test_a_one_sided_guard_is_closed_where_the_walks_went_past_it() -> None:
+    learner = OperatorLearner()
+    learner.declare_objects({"r": "robot", "t": "thing"})
+    learner.add_all(_reach_walk(past=1))
+    grab = learner.domain().operator("grab")
+    pos, target = L("(pos ?robot)"), L("(target ?thing)")
+    offset = Expr.of([((pos,), 1), ((target,), -1)])
+    assert set(grab.numeric_precondition) == {
+        NumericCondition(offset, ">="),  # learned from the evidence
+        NumericCondition(offset + Expr.constant(-2), "<="),  # closed at the farthest grab
+    }
+    for at, applicable in ((102, True), (103, False)):  # relative to the target, not the range
+        far = State(frozenset(), FluentMap({Atom("pos", ("r",)): at, Atom("target", ("t",)): 100}))
+        assert grab.applicable(far, ("r", "t")) is applicable
+
+
+def test_a_guard_stays_one_sided_when_executions_reach_the_farthest_state() -> None:
+    learner = OperatorLearner()
+    learner.declare_objects({"r": "robot", "t": "thing"})
+    learner.add_all(_reach_walk(past=0))
+    pos, target = L("(pos ?robot)"), L("(target ?thing)")
+    offset = Expr.of([((pos,), 1), ((target,), -1)])
+    assert learner.domain().operator("grab").numeric_precondition == (
+        NumericCondition(offset, ">="),
+    )
+
+
 def test_a_fluent_cannot_become_undefined_in_labelled_data() -> None:
     with pytest.raises(InputError, match=r"\(x\) is defined before \(go\) but undefined after"):
         OperatorLearner().add(Transition(S(x=1), S(), Atom("go")))
