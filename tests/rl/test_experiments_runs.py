@@ -22,7 +22,7 @@ TINY = """\
 name = "tiny"
 worlds = ["tabletop"]
 novelties = ["locked"]
-methods = ["bimodel", "prm", "her"]
+methods = ["bimodel", "prm-oracle", "her"]
 seeds = 1
 budget = 250
 eval_every = 100
@@ -55,14 +55,18 @@ def grid(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
 
 def test_the_local_backend_writes_runs_and_the_report(grid: tuple[Path, Path]) -> None:
     out = grid[1]
-    for method in ("bimodel", "prm", "her"):
+    for method in ("bimodel", "prm-oracle", "her"):
         run = out / "tabletop" / "locked" / method / "s0"
         assert (run / "result.json").is_file() and (run / "eval.csv").is_file()
-        assert [r["step"] for r in rows_of(run / "result.json")] == [100, 200, 250]
+        steps = [r["step"] for r in rows_of(run / "result.json")]
+        if method == "bimodel":  # CDI: the landmark pokes come first, then SAC's evaluations
+            assert steps[-1] == 250 and steps == sorted(steps) and len(steps) >= 2
+        else:
+            assert steps == [100, 200, 250]
     with (out / "results.csv").open(encoding="utf-8") as f:
         rows = list(csv.DictReader(f))
     assert [(r["method"], r["seed"], r["budget"]) for r in rows] == [
-        ("bimodel", "0", "250"), ("prm", "0", "250"), ("her", "0", "250"),
+        ("bimodel", "0", "250"), ("prm-oracle", "0", "250"), ("her", "0", "250"),
     ]  # fmt: skip
     assert (out / "curves.png").read_bytes()[:4] == b"\x89PNG"
     summary = (out / "summary.md").read_text(encoding="utf-8")
@@ -71,7 +75,7 @@ def test_the_local_backend_writes_runs_and_the_report(grid: tuple[Path, Path]) -
 
 def test_finished_runs_are_not_run_again(grid: tuple[Path, Path]) -> None:
     toml, out = grid
-    marker = out / "tabletop" / "locked" / "prm" / "s0" / "result.json"
+    marker = out / "tabletop" / "locked" / "prm-oracle" / "s0" / "result.json"
     before = marker.stat().st_mtime_ns
     result = CliRunner().invoke(main, [str(toml), "--out", str(out)])
     assert result.exit_code == 0
@@ -91,11 +95,11 @@ def test_an_interrupted_run_resumes_to_the_same_rows(
     grid: tuple[Path, Path], tmp_path: Path
 ) -> None:
     toml, out = grid
-    spec = next(s for s in load_experiment(toml).runs if s.method == "prm")
+    spec = next(s for s in load_experiment(toml).runs if s.method == "prm-oracle")
     # the "interrupted" run: the same config stopped at 180 steps (checkpoint at ~100 steps)
     train(dataclasses.replace(spec.config, steps=180), spec.folder(tmp_path), tensorboard=False)
     assert run_status(spec, tmp_path) == "resume"
-    outcome = execute(spec, tmp_path, get_method("prm"))
+    outcome = execute(spec, tmp_path, get_method("prm-oracle"))
     assert isinstance(outcome, RunResult), outcome
     folder = spec.folder(tmp_path)
     assert json.loads((folder / "summary.json").read_text())["resumed_from"] is not None
@@ -111,7 +115,7 @@ def test_the_ray_backend_gives_the_same_rows(grid: tuple[Path, Path], tmp_path: 
     finally:
         ray.shutdown()
     assert result.exit_code == 0, result.stderr
-    for method in ("bimodel", "prm", "her"):
+    for method in ("bimodel", "prm-oracle", "her"):
         rel = Path("tabletop", "locked", method, "s0", "result.json")
         assert rows_of(tmp_path / rel) == rows_of(out / rel), method
     local = (out / "results.csv").read_text().splitlines()
