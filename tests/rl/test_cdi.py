@@ -132,3 +132,58 @@ def test_cdi_adapt_rejects_unknown_names() -> None:
     assert "unknown novelty 'nope'" in res.output and "locked" in res.output
     res = runner.invoke(adapt_main, ["--world", "mars", "--no-progress"])
     assert res.exit_code == 2 and "tabletop" in res.output
+
+
+class _NoExperience:
+    """What the loop reads of an Experience wrapper: entries and finished episodes."""
+
+    def __init__(self) -> None:
+        self.entries: list[object] = []
+        self.episodes: list[object] = []
+
+    def pop(self) -> list[object]:
+        out, self.episodes = self.episodes, []
+        return out
+
+
+def test_a_learned_step_attempted_too_long_is_failed_and_the_plan_changes() -> None:
+    from cdi_plan.model import State, Transition
+    from cdi_plan.planning.result import PlanResult, PlanStatus
+    from cdi_rl.cdi import StretchIPT, _Loop
+    from cdi_rl.envs.operators import Condition
+    from cdi_rl.envs.recording import OBJECT_TYPES
+    from cdi_rl.experience import Episode
+
+    def facts(*atoms: str) -> frozenset:  # type: ignore[type-arg]
+        return frozenset(parse_atom(a) for a in atoms)
+
+    s_f = facts("at_gripper(gripper,pick_bin)", "grasped(can)", "locked(door)")
+    away = facts("grasped(can)", "locked(door)")
+    goal = Condition(facts("at_gripper(gripper,drop_bin)", "grasped(can)"),
+                     facts("at_gripper(gripper,pick_bin)"))  # fmt: skip
+    ipt = StretchIPT(parse_atom("reach_drop(gripper,can,pick_bin,drop_bin)"), "timeout",
+                     State(s_f), None, goal, (), "tabletop", "locked", np.zeros(40))  # fmt: skip
+    leave = parse_atom("not-at_gripper(gripper,pick_bin)")
+    calls: list[int] = []
+
+    def planner(domain: object, problem: object) -> PlanResult:
+        calls.append(1)
+        ops = {o.name for o in domain.operators}  # type: ignore[attr-defined]
+        if "not-at_gripper" in ops and not domain.operator("not-at_gripper").excluded:  # type: ignore[attr-defined]
+            return PlanResult(PlanStatus.FOUND, (leave,), (State(away),))
+        return PlanResult(PlanStatus.UNSOLVABLE)
+
+    cfg = replace(tiny("locked"), cdi=replace(tiny("locked").cdi, patience=250))  # type: ignore[attr-defined]
+    exp = _NoExperience()
+    loop = _Loop(ipt, read_domain(DEFAULT_DOMAIN), cfg, OBJECT_TYPES, (), exp, planner)  # type: ignore[arg-type]
+    loop.imaginary.observe(Transition(State(s_f), State(away), cost=3))  # a learned "leave"
+    loop.replan()
+    assert loop.plan.steps == (leave,)
+    stuck = Episode((), (s_f,), (0,), 100)  # never left the pick bin
+    for i in range(3):
+        exp.episodes.append(stuck)
+        loop.end_episodes([0.0])
+        assert loop.plan.steps == ((leave,) if i < 2 else ())
+    assert any("failed" in line for line in loop.log)
+    op = loop.imaginary.domain().operator("not-at_gripper")
+    assert ("gripper", "pick_bin") in op.excluded
