@@ -67,6 +67,9 @@ class ImaginaryConfig:
     :mod:`cdi_plan.hypotheses` (the grounding with one more precondition that was false there)."""
     hypothesis_cost: int = 1
     """What an untested hypothesis costs on top of its operator."""
+    max_cost_factor: int = 1_000
+    """The θ rule's product of factors on one operator stays within ``[1/m, m]``: thousands of
+    episodes would otherwise drive costs to 1e16 and past what a planner reads."""
 
 
 def _cost(op: Operator) -> Fraction:
@@ -203,8 +206,10 @@ class ImaginaryDomain:
         f = Fraction(factor)
         if f <= 0:
             raise ValueError(f"a cost factor must be positive, not {factor}")
+        top = Fraction(self.config.max_cost_factor)
         for name in set(operators):
-            self._factors[name] = self._factors.get(name, Fraction(1)) * f
+            product = self._factors.get(name, Fraction(1)) * f
+            self._factors[name] = min(max(product, 1 / top), top)
         self._changed()
 
     # -- output -----------------------------------------------------------------------------

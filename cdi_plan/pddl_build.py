@@ -147,7 +147,9 @@ def format_number(value: Number) -> str:
 
 def _numeric_value(value: Number) -> NumericValue:
     frac = Fraction(value)
-    return NumericValue(frac.numerator if frac.denominator == 1 else float(format_number(frac)))
+    if frac.denominator == 1 or abs(frac) >= 10**6:  # a float that large prints as 1e+16
+        return NumericValue(round(frac))
+    return NumericValue(float(format_number(frac)))
 
 
 class _Builder:

@@ -275,6 +275,11 @@ class _Loop:
         if self.config.rewards.machine == "goal":  # an ablation: the sparse β machine only
             return False
         result = self.planner(domain, self.problem(domain))
+        if not result.found and result.status.value != "unsolvable":
+            # a timeout or an engine error proves nothing: keep the current plan
+            self.log.append(f"episode {self.episodes}: planner {result.status.value}: "
+                            f"{result.message[:200]}")  # fmt: skip
+            return False
         steps = tuple(result.steps) if result.found else ()
         self.ever_planned |= bool(steps)
         if result.found and len(steps) + 2 > self.config.cdi.slots:

@@ -113,3 +113,13 @@ def test_enhsp_imagines_the_trick_before_the_failed_operator(known: object) -> N
     result = plan(domain, problem, timeout=60)
     assert result.found
     assert [a.name for a in result.steps] == ["not-locked", "reach_drop-if-not-locked-door"]
+
+
+def test_cost_factors_stay_bounded_and_big_costs_print_as_integers(known: object) -> None:
+    im = ImaginaryDomain(known, object_types=TYPES)  # type: ignore[arg-type]
+    for _ in range(2000):  # far more episodes than θ = 1.05 may compound
+        im.scale(["pick"], 1.05)
+    assert im.domain().operator("pick").cost == 1000
+    text = im.to_text()
+    assert "(increase (total-cost) 1000)" in text and "e+" not in text
+    parse_domain_text(text)
