@@ -66,7 +66,12 @@ class ImaginaryConfig:
     """For a known grounding that failed in a recorded state, offer the imagined repairs of
     :mod:`cdi_plan.hypotheses` (the grounding with one more precondition that was false there)."""
     hypothesis_cost: int = 1
-    """What an untested hypothesis costs on top of its operator."""
+    """What an untested hypothesis costs on top of its operator when its literal's predicate
+    is one no known operator mentions (``locked``, ``light_on`` in ``pickplace``): what the
+    known model ignores is the likelier cause of a novelty's failure."""
+    modelled_hypothesis_cost: int = 10
+    """The same for a literal over a predicate the known operators already use (``near``,
+    ``gripper_open``): their failure would contradict the known model itself."""
     max_cost_factor: int = 1_000
     """The θ rule's product of factors on one operator stays within ``[1/m, m]``: thousands of
     episodes would otherwise drive costs to 1e16 and past what a planner reads."""
@@ -101,6 +106,11 @@ class ImaginaryDomain:
         self._learner = OperatorLearner(self.config.learner)
         self._learner.declare_objects(self.object_types)
         self._known_arity = {s.name: s.arity for s in known.predicates}
+        self._modelled = {
+            a.name
+            for op in known.operators
+            for a in op.precondition | op.negative_precondition | op.add | op.delete
+        }
         self._failures: dict[Atom, int] = {}  # known grounding -> step of its last failure
         self._failure_states: dict[Atom, frozenset[Atom]] = {}  # -> facts where it failed
         self._resolutions: dict[Atom, frozenset[Atom]] = {}  # -> facts where it then worked
@@ -365,7 +375,14 @@ class ImaginaryDomain:
                 literals = candidate_literals(op, action, failure, vocabulary, reach)
             for literal in literals:
                 hyp = Hypothesis(action, literal, confirmed=resolved is not None)
-                extra = 0 if hyp.confirmed else self.config.hypothesis_cost
+                modelled = literal[0].name in self._modelled
+                extra = (
+                    0
+                    if hyp.confirmed
+                    else self.config.modelled_hypothesis_cost
+                    if modelled
+                    else self.config.hypothesis_cost
+                )
                 name = f"{op.name}-if-{literal_name(literal)}"
                 out.append(
                     (hyp, hypothesis_operator(op, action, literal, name=name, extra_cost=extra))

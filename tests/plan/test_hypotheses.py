@@ -123,3 +123,17 @@ def test_cost_factors_stay_bounded_and_big_costs_print_as_integers(known: object
     text = im.to_text()
     assert "(increase (total-cost) 1000)" in text and "e+" not in text
     parse_domain_text(text)
+
+
+def test_a_hypothesis_about_what_the_known_model_ignores_is_cheaper(known: object) -> None:
+    im = ImaginaryDomain(known, object_types=TYPES)  # type: ignore[arg-type]
+    im.fail(FAILED, S_F)
+    im.observe(Transition(S_F, UNLOCKED, cost=12))  # unlocking: locked() is no known op's
+    let_go = facts(
+        "at_gripper(gripper,pick_bin)", "locked(door)", "light_on", "gripper_open(gripper)",
+        "at(can,pick_bin)",
+    )  # fmt: skip
+    im.observe(Transition(S_F, let_go, cost=2))  # letting go: gripper_open is pick's business
+    dom = im.domain()
+    assert dom.operator("reach_drop-if-not-locked-door").cost == 2  # 1 + 1
+    assert dom.operator("reach_drop-if-gripper_open-gripper").cost == 11  # 1 + 10
