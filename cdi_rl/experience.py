@@ -28,9 +28,22 @@ from cdi_plan.model import Atom, State, Transition
 
 __all__ = ["DEFAULT_FRAMES", "Entry", "Episode", "Experience", "Waypoints"]
 
-DEFAULT_FRAMES: Mapping[str, tuple[int, ...]] = {"gripper": (0, 1, 2), "can": (8, 9, 10)}
+DEFAULT_FRAMES: Mapping[str, tuple[int, ...]] = {
+    "gripper": (0, 1, 2),
+    "can": (4, 5, 6),
+    "can-gripper": (8, 9, 10),
+}
 """Observation entries of the frames of the pick-and-place layout (``docs/worlds.md``): the
-gripper's position and the can minus the gripper."""
+gripper's position, the can's, and the can minus the gripper."""
+FRAME_OBJECTS: Mapping[str, frozenset[str]] = {
+    "gripper": frozenset({"gripper"}),
+    "can": frozenset({"can"}),
+    "can-gripper": frozenset({"can", "gripper"}),
+}
+"""The objects whose position each frame measures (ties between frames go to the one about
+the checkpoint's first changed atom)."""
+TIE = 1e-3
+"""Spreads (m) closer than this are a tie."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -146,6 +159,7 @@ class Waypoints:
     """
 
     frames: Mapping[str, tuple[int, ...]] = field(default_factory=lambda: dict(DEFAULT_FRAMES))
+    objects: Mapping[str, frozenset[str]] = field(default_factory=lambda: dict(FRAME_OBJECTS))
 
     @staticmethod
     def hits(
@@ -169,21 +183,28 @@ class Waypoints:
         obs = self.hits(entries, add, delete)
         if obs is None:
             return None
-        return self._tightest(obs)
+        return self._tightest(obs, add, delete)
 
-    def _tightest(self, obs: np.ndarray) -> tuple[str, np.ndarray] | None:
-        best: tuple[float, str, np.ndarray] | None = None
-        for name, cols in self.frames.items():
+    def _tightest(
+        self, obs: np.ndarray, add: frozenset[Atom], delete: frozenset[Atom]
+    ) -> tuple[str, np.ndarray] | None:
+        first = min(add) if add else (min(delete) if delete else None)
+        about = frozenset(first.args) if first is not None else frozenset()
+        scored: list[tuple[float, bool, int, str, np.ndarray]] = []
+        for i, (name, cols) in enumerate(self.frames.items()):
             pts = obs[:, list(cols)]
             if not np.any(pts):
                 continue  # e.g. the can's frame in the dark
             centre = pts.mean(axis=0)
             spread = float(np.linalg.norm(pts - centre, axis=1).mean())
-            if best is None or spread < best[0] - 1e-9:
-                best = (spread, name, centre)
-        if best is None:
+            fits = bool(self.objects.get(name)) and self.objects[name] <= about
+            scored.append((spread, fits, i, name, centre))
+        if not scored:
             return None
-        return best[1], best[2]
+        least = min(s[0] for s in scored)
+        ties = [s for s in scored if s[0] <= least + TIE]
+        best = min(ties, key=lambda s: (not s[1], s[0], s[2]))
+        return best[3], best[4]
 
     def for_steps(
         self,
@@ -205,7 +226,7 @@ class Waypoints:
         before = np.asarray(origin, dtype=np.float64)[None, :]
         for add, delete in steps:
             obs = self.hits(entries, add, delete)
-            found = None if obs is None else self._tightest(obs)
+            found = None if obs is None else self._tightest(obs, add, delete)
             if found is None or obs is None:
                 points.append(np.full(len(default), np.nan))
                 legs.append(1.0)

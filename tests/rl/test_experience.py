@@ -59,7 +59,7 @@ def test_waypoint_picks_the_tightest_frame() -> None:
         obs[8:11] = (0.0, 0.0, -0.01)  # but always right under the gripper
         entries.append(Entry(frozenset(), frozenset({near}), obs))
     frame, point = Waypoints().waypoint(entries, frozenset({near}), frozenset())  # type: ignore[misc]
-    assert frame == "can"
+    assert frame == "can-gripper"
     np.testing.assert_allclose(point, [0.0, 0.0, -0.01])
     pts, legs, cols = Waypoints().for_steps(entries, [(frozenset({near}), frozenset()),
                                                       (frozenset({parse_atom("p")}), frozenset())],
@@ -154,3 +154,14 @@ def test_a_poke_of_the_lock_zone_unlocks_the_door_and_the_same_pokes_everywhere(
             break
     facts = FACTS(obs).facts
     assert parse_atom("locked(door)") not in facts and parse_atom("grasped(can)") in facts
+
+
+def test_a_tie_between_frames_goes_to_the_one_about_the_checkpoint() -> None:
+    at = parse_atom("at(can,drop_bin)")
+    obs = np.zeros(40)
+    obs[0:3] = (0.3, 0.05, 0.16)  # one poke: the gripper here ...
+    obs[4:7] = (0.3, 0.05, 0.04)  # ... the can fell through the hole below it
+    entries = [Entry(frozenset(), frozenset({at}), obs)] * 2
+    frame, point = Waypoints().waypoint(entries, frozenset({at}), frozenset())  # type: ignore[misc]
+    assert frame == "can"
+    np.testing.assert_allclose(point, [0.3, 0.05, 0.04])
