@@ -235,7 +235,10 @@ class _Loop:
         self.imaginary.observe_all(prior)  # empty unless given: base-world segments mislead
         if constrain_failed:
             self.imaginary.fail(ipt.failed, State(ipt.start.facts))
-        self.costs = CostRule(CostRuleConfig(theta=_exact(c.theta), window=c.window))
+        self.costs = CostRule(
+            CostRuleConfig(theta=_exact(c.theta), window=c.window, windows="disjoint")
+        )
+        self.cost_from = config.sac.learning_starts  # random actions say nothing of a plan
         self.schedule = ReplanSchedule(base=_exact(c.replan_base), scale=_exact(c.replan_scale))
         self.planner = planner
         self.waypoints = Waypoints()
@@ -331,9 +334,10 @@ class _Loop:
         self.imaginary.observe_all(transitions)
         self.recorded.extend(transitions)
         plan_ops = [a.name for a in self.plan.steps]
-        update = self.costs.end_episode(ret, plan_ops)
-        if update is not None and plan_ops:
-            self.imaginary.scale(update.operators, update.factor)
+        if self.steps >= self.cost_from:
+            update = self.costs.end_episode(ret, plan_ops)
+            if update is not None and plan_ops:
+                self.imaginary.scale(update.operators, update.factor)
         self.episodes += 1
         self.steps += episode.steps
         rejected = self._attempts(episode)
@@ -678,6 +682,7 @@ def _poke(
         if loop.end_episodes([ret]):
             env.set_machine(loop.plan.machine)
     loop.replan()
+    loop.cost_from = loop.steps + model.learning_starts
     return steps
 
 
