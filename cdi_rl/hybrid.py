@@ -31,7 +31,7 @@ from cdi_plan.domain import Domain, Operator, ground
 from cdi_plan.exceptions import InputError
 from cdi_plan.io.pddl_files import read_domain, read_problem, write_domain
 from cdi_plan.learn import constrain
-from cdi_plan.model import Atom, State, Transition, parse_atom
+from cdi_plan.model import Atom, State, parse_atom
 from cdi_plan.problem import Goal, Problem
 from cdi_rl.cdi import Discovery, LearnedPolicy, StretchIPT, discover
 from cdi_rl.configs import TrainConfig
@@ -238,13 +238,12 @@ class HybridAgent:
         probe.close()
         self.detector = Detector(world=self.world_config)
         self.facts = Detector(world=self.world_config, config=_facts_only())
-        self.knowledge = knowledge or Knowledge(read_domain(DEFAULT_DOMAIN))
+        known = read_domain(DEFAULT_DOMAIN)
+        self.knowledge = knowledge or Knowledge(known)
         for ex in self.knowledge.learned.values():
             if isinstance(ex.policy, LearnedPolicy):
                 ex.policy.detector = self.facts  # this world's detector
-        self.stated_init = State(
-            read_problem(DEFAULT_PROBLEM, read_domain(DEFAULT_DOMAIN)).init.facts
-        )
+        self.stated_init = State(read_problem(DEFAULT_PROBLEM, known).init.facts)
         self.base = base_executors(self.controllers)
         self.out, self.progress = out, progress
         self.planner = planner or _default_planner(config)
@@ -253,19 +252,25 @@ class HybridAgent:
 
     # -- prior experience ---------------------------------------------------------------
 
-    def prior(self) -> tuple[list[Transition], list[Entry]]:
-        """Return ``T_k`` before the novelty: the base plan run in the base world."""
+    def prior(self) -> list[Entry]:
+        """Return the entries of the experience before the novelty, for waypoints.
+
+        That experience is the base plan run in the base world: where the known operators'
+        effects were first reached. Its transitions are not given to ``sigma_im``: pieces of the base world's runs would
+        be imagined to work in the new one.
+        """
         env = Experience(make_world(self.world, "base").unwrapped, self.facts)
         for seed in range(self.config.cdi.prior_episodes):
             run_plan(env, base_plan(self.controllers), self.facts, seed=seed)
-        transitions = [t for e in env.pop(close=True) for t in e.transitions]
-        return transitions, list(env.entries)
+        env.pop(close=True)
+        return list(env.entries)
 
     # -- the task -----------------------------------------------------------------------
 
     def _problem(self, state: State, domain: Domain) -> Problem:
         constants = dict(domain.constants)
-        objects = {o for o in OBJECT_TYPES if o in state.objects()} | {"can", "drop_bin"}
+        goal_objects = {o for a in TASK_GOAL.atoms() for o in a.args}
+        objects = {o for o in OBJECT_TYPES if o in state.objects()} | goal_objects
         return Problem.build(
             "task",
             domain.name,
@@ -366,7 +371,7 @@ class HybridAgent:
             self.novelty,
             np.asarray(obs, dtype=np.float64),
         )
-        _, entries = self.prior()
+        entries = self.prior()
         n = len(self.discoveries)
         folder = self.out / f"cdi-{n}" if self.out is not None else None
         record = None
