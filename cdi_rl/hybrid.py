@@ -256,8 +256,8 @@ class HybridAgent:
         """Return the entries of the experience before the novelty, for waypoints.
 
         That experience is the base plan run in the base world: where the known operators'
-        effects were first reached. Its transitions are not given to ``sigma_im``: pieces of the base world's runs would
-        be imagined to work in the new one.
+        effects were first reached. Its transitions are not given to ``sigma_im``: pieces of
+        the base world's runs would be imagined to work in the new one.
         """
         env = Experience(make_world(self.world, "base").unwrapped, self.facts)
         for seed in range(self.config.cdi.prior_episodes):
