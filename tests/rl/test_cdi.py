@@ -187,3 +187,19 @@ def test_a_learned_step_attempted_too_long_is_failed_and_the_plan_changes() -> N
     assert any("failed" in line for line in loop.log)
     op = loop.imaginary.domain().operator("not-at_gripper")
     assert ("gripper", "pick_bin") in op.excluded
+
+
+def test_novelties_one_after_another_write_one_report(tmp_path: Path) -> None:
+    from cdi_rl.adapt import adapt
+
+    config = tiny("locked", steps=120)
+    report = adapt(config, tmp_path, ["base", "lightoff"], reset_between=True)  # type: ignore[arg-type]
+    base, dark = report.novelties
+    assert base.result.success and base.t_adapt is None  # nothing to learn
+    assert base.rerun is not None and base.rerun.success
+    assert not dark.result.success and dark.t_adapt == 120
+    assert dark.result.steps[0].status == "not_applicable"  # reach_pick in the dark
+    data = json.loads((tmp_path / "adapt.json").read_text())
+    assert [n["novelty"] for n in data["novelties"]] == ["base", "lightoff"]
+    assert (tmp_path / "lightoff" / "cdi-0" / "curve.png").read_bytes()[:4] == b"\x89PNG"
+    assert (tmp_path / "base" / "knowledge" / "domain.pddl").exists()
