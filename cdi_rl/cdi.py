@@ -353,13 +353,14 @@ class _Loop:
         return False
 
     def _attempts(self, episode: Episode) -> bool:
-        """Count the steps spent on each imagined step; fail a learned one tried too long.
+        """Count the steps spent on each imagined step; act on one tried too long.
 
         The machine is replayed on the episode's states: the step after the last checkpoint
-        reached was being attempted from then on. A learned operator (not a known one, not a
-        hypothesis) attempted for ``[cdi] patience`` steps in all without ever being achieved
-        is recorded as failed in ``sigma_im`` (that grounding is excluded until some transition
-        achieves its effects), as an executor failure would be.
+        reached was being attempted from then on. A learned operator attempted for
+        ``[cdi] patience`` steps in all without ever being achieved is recorded as failed in
+        ``sigma_im`` (that grounding is excluded until some transition achieves its effects),
+        as an executor failure would be; a hypothesis gets twice as dear (the policy may just
+        not have learned it yet); a known operator is left to the θ rule.
         """
         steps = self.plan.steps
         patience = self.config.cdi.patience
@@ -382,13 +383,17 @@ class _Loop:
             return False
         action = steps[reached]
         self.attempts[action] = self.attempts.get(action, 0) + episode.steps - since
-        known = action.name in self.imaginary.known_names
-        imagined = self.imaginary.origin(action.name) != action.name
-        if known or imagined or self.attempts[action] < patience:
+        if action.name in self.imaginary.known_names or self.attempts[action] < patience:
             return False
         del self.attempts[action]
-        self.imaginary.fail(action)
-        self.log.append(f"episode {self.episodes}: {action} attempted {patience}+ steps: failed")
+        if self.imaginary.origin(action.name) != action.name:  # a hypothesis: make it dearer
+            self.imaginary.scale([action.name], 2)
+            self.log.append(f"episode {self.episodes}: {action} attempted {patience}+ steps: x2")
+        else:
+            self.imaginary.fail(action)
+            self.log.append(
+                f"episode {self.episodes}: {action} attempted {patience}+ steps: failed"
+            )
         return True
 
     def _composed(self, episode: Episode) -> Transition | None:

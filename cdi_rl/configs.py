@@ -224,9 +224,9 @@ class CDIConfig:
     """Also re-plan when ``sigma_im`` changed and this many env steps passed since the last
     plan (0: only on the schedule). An ENHSP call costs about a second (JVM start)."""
     patience: int = 3_000
-    """Env steps a *learned* operator of the imagined plan may be attempted in all without
-    being achieved before it counts as failed (0: never). Known operators and hypotheses are
-    left to the θ rule."""
+    """Env steps a step of the imagined plan may be attempted in all without being achieved:
+    then a learned operator counts as failed and a hypothesis gets twice as dear (0: never;
+    known operators are left to the θ rule)."""
     slots: int = 10
     """Width of the machine one-hot: the longest imagined plan used has ``slots - 2`` steps."""
     hypotheses: bool = True

@@ -11,7 +11,7 @@ import pytest
 from click.testing import CliRunner
 
 from cdi_plan.io.pddl_files import read_domain
-from cdi_plan.model import parse_atom
+from cdi_plan.model import Atom, parse_atom
 from cdi_plan.problem import Goal
 from cdi_rl.cdi import _abstract
 from cdi_rl.cli_adapt import main as adapt_main
@@ -203,3 +203,42 @@ def test_novelties_one_after_another_write_one_report(tmp_path: Path) -> None:
     assert [n["novelty"] for n in data["novelties"]] == ["base", "lightoff"]
     assert (tmp_path / "lightoff" / "cdi-0" / "curve.png").read_bytes()[:4] == b"\x89PNG"
     assert (tmp_path / "base" / "knowledge" / "domain.pddl").exists()
+
+
+def test_a_hypothesis_attempted_too_long_gets_dearer() -> None:
+    from cdi_plan.model import State, Transition
+    from cdi_plan.planning.result import PlanResult, PlanStatus
+    from cdi_rl.cdi import StretchIPT, _Loop
+    from cdi_rl.envs.operators import Condition
+    from cdi_rl.envs.recording import OBJECT_TYPES
+    from cdi_rl.experience import Episode
+
+    def facts(*atoms: str) -> frozenset:  # type: ignore[type-arg]
+        return frozenset(parse_atom(a) for a in atoms)
+
+    s_f = facts("at_gripper(gripper,pick_bin)", "grasped(can)", "locked(door)", "light_on")
+    unlocked = facts("at_gripper(gripper,pick_bin)", "grasped(can)", "light_on")
+    at_drop = facts("at_gripper(gripper,drop_bin)", "grasped(can)", "light_on")
+    goal = Condition(facts("at_gripper(gripper,drop_bin)", "grasped(can)"),
+                     facts("at_gripper(gripper,pick_bin)"))  # fmt: skip
+    failed = parse_atom("reach_drop(gripper,can,pick_bin,drop_bin)")
+    ipt = StretchIPT(failed, "timeout", State(s_f), None, goal, (), "tabletop", "locked",
+                     np.zeros(40))  # fmt: skip
+    hyp = Atom("reach_drop-if-not-locked-door")
+    plan = (parse_atom("not-locked(door)"), hyp)
+
+    def planner(domain: object, problem: object) -> PlanResult:
+        return PlanResult(PlanStatus.FOUND, plan, (State(unlocked), State(at_drop)))
+
+    cfg = replace(tiny("locked"), cdi=replace(tiny("locked").cdi, patience=150))  # type: ignore[attr-defined]
+    exp = _NoExperience()
+    loop = _Loop(ipt, read_domain(DEFAULT_DOMAIN), cfg, OBJECT_TYPES, (), exp, planner)  # type: ignore[arg-type]
+    loop.imaginary.observe(Transition(State(s_f), State(unlocked), cost=4))
+    loop.replan()
+    before = loop.imaginary.domain().operator(hyp.name).cost
+    unlocked_then_stuck = Episode((), (s_f, unlocked), (0, 10), 100)  # 90 steps on the hypothesis
+    for _ in range(2):
+        exp.episodes.append(unlocked_then_stuck)
+        loop.end_episodes([1.0])
+    assert loop.imaginary.domain().operator(hyp.name).cost == 2 * before
+    assert not loop.imaginary.domain().operator("not-locked").excluded  # it was achieved
