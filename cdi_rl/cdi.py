@@ -239,6 +239,7 @@ class _Loop:
             CostRuleConfig(theta=_exact(c.theta), window=c.window, windows="disjoint")
         )
         self.cost_from = config.sac.learning_starts  # random actions say nothing of a plan
+        """Loop steps after which episodes count for the cost rule and the attempts."""
         self.schedule = ReplanSchedule(base=_exact(c.replan_base), scale=_exact(c.replan_scale))
         self.planner = planner
         self.waypoints = Waypoints()
@@ -364,8 +365,8 @@ class _Loop:
         """
         steps = self.plan.steps
         patience = self.config.cdi.patience
-        if not steps or patience <= 0:
-            return False
+        if not steps or patience <= 0 or self.steps < self.cost_from:
+            return False  # random actions attempt nothing
         machine = self.plan.machine
         dist = machine.automaton.distances()
         d0 = dist[machine.initial] or 0
