@@ -55,6 +55,15 @@ def _one(args: tuple[str, str, int, int, str, str | None]) -> dict[str, Any]:
     return data
 
 
+def _read(out: Path, novelty: str, seed: int) -> dict[str, Any] | None:
+    done = out / f"{novelty}-s{seed}" / "adapt.json"
+    if not done.exists():
+        return None
+    data: dict[str, Any] = json.loads(done.read_text())["novelties"][0]
+    data["seed"] = seed
+    return data
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--novelties", nargs="+", default=list(NOVELTIES))
@@ -64,11 +73,18 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="runs/bench-adapt")
     ap.add_argument("--config", default=None)
+    ap.add_argument(
+        "--report-only", action="store_true", help="print the finished runs; run nothing"
+    )
     a = ap.parse_args()
     jobs = [(a.world, n, s, a.steps, a.out, a.config) for n in a.novelties for s in a.seeds]
-    ctx = mp.get_context("spawn")
-    with ctx.Pool(a.workers) as pool:
-        rows = pool.map(_one, jobs, chunksize=1)
+    if a.report_only:
+        rows = [_read(Path(a.out), n, s) for (_, n, s, *_rest) in jobs]
+        rows = [r for r in rows if r is not None]
+    else:
+        ctx = mp.get_context("spawn")
+        with ctx.Pool(a.workers) as pool:
+            rows = pool.map(_one, jobs, chunksize=1)
     print(f"world {a.world}, budget {a.steps} steps per CDI run\n")
     print("| novelty | seed | T_adapt | task | re-run w/o learning | imagined plan at the end |")
     print("|---|---:|---:|---|---|---|")
@@ -84,6 +100,8 @@ def main() -> None:
     print("|---|---:|---:|")
     for n in a.novelties:
         mine = [r for r in rows if r["novelty"] == n]
+        if not mine:
+            continue
         ok = sum(r["discovered"] is not None for r in mine)
         task = sum(bool(r["success"]) for r in mine)
         print(f"| {n} | {ok}/{len(mine)} | {task}/{len(mine)} |")
