@@ -13,6 +13,7 @@ FIXTURES = Path(__file__).parent / "fixtures"
 def fixtures() -> Path:
     return FIXTURES
 
+
 # Shared two-core machines are often loaded: slow input generation and slow examples are not
 # failures of the laws under test.
 from hypothesis import HealthCheck, settings  # noqa: E402
