@@ -63,7 +63,7 @@ from cdi_rl.experience import Episode, Experience, Waypoints
 from cdi_rl.reward_machine import RewardConfig, RewardMachine
 from cdi_rl.sample_rewards import DenseWaypoints, SampleRewards
 from cdi_rl.task import EnvTermination, ResetInto, TaskSuccess
-from cdi_rl.train_callbacks import evaluate
+from cdi_rl.train_callbacks import EVAL_FIELDS, evaluate
 from cdi_rl.wrappers import RewardMachineWrapper
 
 __all__ = [
@@ -75,19 +75,9 @@ __all__ = [
     "discover",
 ]
 
-ADAPT_FIELDS = (
-    "step",
-    "success_rate",
-    "mean_return",
-    "mean_length",
-    "checkpoints_reached",
-    "episodes_done",
-    "train_success",
-    "learned_operators",
-    "plan",
-    "wall_s",
-)
-"""Columns of ``eval.csv`` of an adaptation."""
+ADAPT_FIELDS = (*EVAL_FIELDS[: EVAL_FIELDS.index("train_success") + 1],
+                "learned_operators", "plan", "wall_s")  # fmt: skip
+"""Columns of ``eval.csv`` of an adaptation: the training run's first ones, then its own."""
 
 
 @dataclass(frozen=True, slots=True)

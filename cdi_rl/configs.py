@@ -337,13 +337,7 @@ def load_config(path: str | Path, **overrides: Any) -> TrainConfig:
 
     :raises InputError: the file is missing, not TOML, or has an unknown key.
     """
-    try:
-        import tomllib
-    except ImportError:  # Python 3.10
-        try:
-            import tomli as tomllib  # type: ignore[no-redef,unused-ignore]
-        except ImportError as e:
-            raise ImportError("reading TOML on Python 3.10 needs tomli: pip install tomli") from e
+    tomllib = toml_module()
     p = Path(path)
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
@@ -352,6 +346,18 @@ def load_config(path: str | Path, **overrides: Any) -> TrainConfig:
     except tomllib.TOMLDecodeError as e:
         raise InputError(f"not valid TOML: {e}", path=str(p)) from e
     return config_from_dict(data, path=str(p), **overrides)
+
+
+def toml_module() -> Any:
+    """Return the TOML reader: ``tomllib``, or ``tomli`` on Python 3.10."""
+    try:
+        import tomllib
+    except ImportError:  # Python 3.10
+        try:
+            import tomli as tomllib  # type: ignore[no-redef,unused-ignore]
+        except ImportError as e:
+            raise ImportError("reading TOML on Python 3.10 needs tomli: pip install tomli") from e
+    return tomllib
 
 
 def config_to_dict(config: Any) -> dict[str, Any]:

@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from cdi_plan.exceptions import InputError
-from cdi_rl.configs import TrainConfig, config_from_dict
+from cdi_rl.configs import TrainConfig, config_from_dict, toml_module
 
 __all__ = ["GRID_KEYS", "Experiment", "RunSpec", "experiment_from_dict", "load_experiment"]
 
@@ -129,13 +129,7 @@ def load_experiment(path: str | Path) -> Experiment:
     :raises InputError: the file is missing or not TOML; a key is unknown, missing or of the
         wrong type; a world, novelty or method is unknown (named with file and line).
     """
-    try:
-        import tomllib
-    except ImportError:  # Python 3.10
-        try:
-            import tomli as tomllib  # type: ignore[no-redef,unused-ignore]
-        except ImportError as e:
-            raise ImportError("reading TOML on Python 3.10 needs tomli: pip install tomli") from e
+    tomllib = toml_module()
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")
