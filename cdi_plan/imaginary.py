@@ -40,7 +40,7 @@ from cdi_plan.hypotheses import (
 from cdi_plan.learn import LearnerConfig, OperatorLearner, constrain
 from cdi_plan.model import Atom, Number, State, Transition, is_variable
 from cdi_plan.pddl_build import NameMap, domain_to_text
-from cdi_plan.pruning import effect_matches, equivalent, prune, shape
+from cdi_plan.pruning import effect_matches, prune, shape, subsumes
 
 __all__ = ["ImaginaryConfig", "ImaginaryDomain"]
 
@@ -48,7 +48,12 @@ _EFFECT_MEMORY = 200_000
 
 
 def _learner_config() -> LearnerConfig:
-    return LearnerConfig(mode="effects", domain_name="learned")
+    return LearnerConfig(
+        mode="effects",
+        negative_preconditions=True,
+        precondition_objects=True,
+        domain_name="learned",
+    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -323,7 +328,9 @@ class ImaginaryDomain:
         learned_domain = self._learner.domain()
         operators = list(known.operators)
         for op in self._learned(known):
-            twin = next((i for i, k in enumerate(operators) if equivalent(k, op)), None)
+            # the paper's merge: a learned operator with a known one's effects keeps the known
+            # preconditions (the intersection) and the lower cost
+            twin = next((i for i, k in enumerate(operators) if subsumes(k, op)), None)
             if twin is None:
                 operators.append(op)
             elif _cost(op) < _cost(operators[twin]):

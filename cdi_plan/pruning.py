@@ -18,7 +18,15 @@ from typing import Any
 from cdi_plan.domain import Domain, Operator
 from cdi_plan.model import Atom
 
-__all__ = ["dominates", "effect_matches", "equivalent", "prune", "prune_domain", "shape"]
+__all__ = [
+    "dominates",
+    "effect_matches",
+    "equivalent",
+    "prune",
+    "prune_domain",
+    "shape",
+    "subsumes",
+]
 
 
 def _cost(op: Operator) -> Fraction:
@@ -122,11 +130,14 @@ def _covers(a: Operator, b: Operator, mapping: dict[str, str]) -> bool:
     return True
 
 
+def subsumes(a: Operator, b: Operator) -> bool:
+    """Return whether ``a`` has ``b``'s effects (up to renaming) under weaker preconditions."""
+    return any(_covers(a, b, m) for m in effect_matches(a, b))
+
+
 def dominates(a: Operator, b: Operator) -> bool:
     """Return whether ``a`` dominates ``b`` (see the module documentation)."""
-    if _cost(a) > _cost(b):
-        return False
-    return any(_covers(a, b, m) for m in effect_matches(a, b))
+    return _cost(a) <= _cost(b) and subsumes(a, b)
 
 
 def equivalent(a: Operator, b: Operator) -> bool:

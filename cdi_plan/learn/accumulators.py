@@ -62,6 +62,10 @@ class Accumulator:
     :ivar negative: whether to learn negative preconditions.
     :ivar all_constants: treat every object as a constant (grounded operators).
     :ivar constants: non-parameter objects allowed in lifted atoms.
+    :ivar precondition_objects: more objects allowed in lifted *negative preconditions* only
+        (shared with the learner): ``(not (locked door))`` for a move only ever seen with the
+        door unlocked. An object that some observation bound to a parameter is not used this
+        way (the parameter stands for it).
     """
 
     name: str
@@ -71,6 +75,7 @@ class Accumulator:
     negative: bool = False
     all_constants: bool = False
     constants: set[str] = field(default_factory=set)
+    precondition_objects: set[str] = field(default_factory=set)
     support: int = 0
     costs: _Costs = field(default_factory=_Costs)
     observations: set[Observation] = field(default_factory=set)
@@ -101,6 +106,12 @@ class Accumulator:
                 constants.update(o for a in atoms for o in a.args)
         return Lifter(args, constants)
 
+    def negative_lifter(self, args: tuple[str, ...], lifter: Lifter) -> Lifter:
+        """Return ``lifter`` with the precondition objects (negative preconditions' lifter)."""
+        if self.all_constants or self.precondition_objects <= lifter.constants:
+            return lifter
+        return Lifter(args, lifter.constants | self.precondition_objects)
+
     def _decoded(self, obs: Observation) -> tuple[Lifter, State, State]:
         s, s2 = (State(self.index.decode(m)) for m in obs[1:])
         return self.lifter(obs[0], s.facts, s2.facts), s, s2
@@ -121,7 +132,7 @@ class Accumulator:
         if self._add_constants(args, [*changed, *(s2.facts ^ s.facts)]):
             return
         lifter = self.lifter(args, s.facts, s2.facts)
-        self._filter(lifter, s, s2)
+        self._filter(args, lifter, s, s2)
         self._explain(lifter, s, s2, obs)
 
     def _add_constants(self, args: tuple[str, ...], changed: list[Atom]) -> bool:
@@ -132,10 +143,10 @@ class Accumulator:
         if not missing:
             return False
         self.constants |= missing
-        self._recompute()
+        self.recompute()
         return True
 
-    def _filter(self, lifter: Lifter, s: State, s2: State) -> None:
+    def _filter(self, args: tuple[str, ...], lifter: Lifter, s: State, s2: State) -> None:
         if self.pre is None or self.all_constants:
             self.pre = self._intersect(self.pre, lifter.lift_all(s.facts))
             self.post = self._intersect(self.post, lifter.lift_all(s2.facts))
@@ -144,7 +155,7 @@ class Accumulator:
             assert self.post is not None
             self.post = {a for a in self.post if lifter.ground(a) in s2.facts}
         if self.negative:
-            self._filter_negative(lifter, s)
+            self._filter_negative(self.negative_lifter(args, lifter), s)
 
     @staticmethod
     def _intersect(old: set[Atom] | None, new: set[Atom]) -> set[Atom]:
@@ -172,7 +183,8 @@ class Accumulator:
     def seed_negative(self, predicates: dict[str, int]) -> None:
         """Add the liftings of predicates never seen true before as negative candidates."""
         if self.negative and self.neg_pre is not None:
-            self.neg_pre |= self.all_liftings(Lifter((), self.constants), predicates)
+            terms = self.constants | self.precondition_objects
+            self.neg_pre |= self.all_liftings(Lifter((), terms), predicates)
 
     def _explain(self, lifter: Lifter, s: State, s2: State, obs: Observation) -> None:
         self.add_explained |= lifter.lift_all(s2.facts - s.facts)
@@ -205,14 +217,14 @@ class Accumulator:
         if not rescuers:
             self.del_banned.add(d)
 
-    def _recompute(self) -> None:
+    def recompute(self) -> None:
         """Recompute every intersection from the kept observations (a constant appeared)."""
         self.pre = self.post = self.neg_pre = None
         self.add_explained, self.del_explained, self.del_banned = set(), set(), set()
         self.del_rescuers = {}
         for obs in self.observations:
             lifter, s, s2 = self._decoded(obs)
-            self._filter(lifter, s, s2)
+            self._filter(obs[0], lifter, s, s2)
             self._explain(lifter, s, s2, obs)
 
     # -- results ----------------------------------------------------------------------------
@@ -223,7 +235,19 @@ class Accumulator:
 
     def negative_precondition(self) -> frozenset[Atom]:
         """Return the negative preconditions (empty unless learned)."""
-        return frozenset(self.neg_pre or ())
+        return self._over_allowed_objects(self.neg_pre)
+
+    def _over_allowed_objects(self, atoms: set[Atom] | None) -> frozenset[Atom]:
+        """Drop the atoms naming a precondition object that some parameter was bound to."""
+        if not atoms:
+            return frozenset()
+        extra = self.precondition_objects - self.constants
+        if self.all_constants or not extra:
+            return frozenset(atoms)
+        bound = extra.intersection(set().union(*self.param_objects))
+        if not bound:
+            return frozenset(atoms)
+        return frozenset(a for a in atoms if bound.isdisjoint(a.args))
 
     def effects(self) -> tuple[frozenset[Atom], frozenset[Atom]]:
         """Return ``(add, delete)``: the add effects include those that restore a deletion."""

@@ -46,6 +46,13 @@ class LearnerConfig:
     picks per transition."""
     negative_preconditions: bool = False
     """Learn negative preconditions (atoms false in every pre-state)."""
+    precondition_objects: bool = False
+    """With ``negative_preconditions``, let them name declared objects
+    (:meth:`OperatorLearner.declare_objects`) that are not the operator's parameters: a move
+    seen only with the door unlocked gets ``(not (locked door))``, an opening of the gripper
+    seen only with nothing held gets ``(not (grasped can))``. Positive preconditions and
+    effects stay over the parameters (an atom that merely held throughout the data, like
+    ``(locked door)`` before any unlocking, is no requirement)."""
     domain_name: str = "learned"
     """The name of the learned domain."""
     numeric_preconditions: Literal["general", "safe"] = "general"
@@ -63,6 +70,7 @@ class OperatorLearner:
         self.config = config or LearnerConfig()
         self.vocabulary = Vocabulary()
         self._arities: dict[str, int] = {}  # predicate -> arity, shared with accumulators
+        self._precondition_objects: set[str] = set()  # shared with accumulators
         self._action_arities: dict[str, int] = {}
         self._index = AtomIndex()
         self._evidence = Evidence()
@@ -83,6 +91,10 @@ class OperatorLearner:
     def declare_objects(self, objects: Mapping[str, str]) -> None:
         """Record object types (``{"can": "object", "table": "location"}``)."""
         self.vocabulary.declare_objects(objects)
+        if self.config.precondition_objects and not set(objects) <= self._precondition_objects:
+            self._precondition_objects.update(objects)
+            for acc in self._accumulators():
+                acc.recompute()
 
     def add_all(self, transitions: Iterable[Transition]) -> None:
         """Add several transitions."""
@@ -183,6 +195,7 @@ class OperatorLearner:
             index=self._index,
             negative=self.config.negative_preconditions and not all_constants,
             all_constants=all_constants,
+            precondition_objects=self._precondition_objects,
         )
 
     def _accumulators(self) -> list[Accumulator]:

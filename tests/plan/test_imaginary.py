@@ -230,9 +230,10 @@ def test_pruning_drops_a_known_operator_a_learned_one_dominates() -> None:
         (("d1", "door"),),
         known.operators,
     )
-    pruned = ImaginaryDomain(known, object_types=objects)
+    plain = LearnerConfig(mode="effects")  # no negative preconditions: it dominates ``walk``
+    pruned = ImaginaryDomain(known, ImaginaryConfig(learner=plain), object_types=objects)
     pruned.observe_all(data)
-    kept = ImaginaryDomain(known, ImaginaryConfig(prune=False), object_types=objects)
+    kept = ImaginaryDomain(known, ImaginaryConfig(learner=plain, prune=False), object_types=objects)
     kept.observe_all(data)
     assert "walk" not in [o.name for o in pruned.domain().operators]
     assert "walk" in [o.name for o in kept.domain().operators]

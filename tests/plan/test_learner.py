@@ -135,6 +135,62 @@ def test_negative_candidates_include_predicates_seen_later() -> None:
     assert A("(z ?o)") in op.negative_precondition
 
 
+DOOR_WORLD = [
+    Transition(S("(at r a)", "(light)"), S("(at r b)", "(light)")),
+    Transition(S("(at r b)", "(light)"), S("(at r c)", "(light)")),
+    Transition(S("(at r c)", "(locked d)"), S("(at r c)")),
+]
+DOOR_OBJECTS = {"r": "robot", "a": "room", "b": "room", "c": "room", "d": "door"}
+
+
+def _door_learner(**config: object) -> OperatorLearner:
+    learner = OperatorLearner(LearnerConfig(mode="effects", negative_preconditions=True, **config))
+    learner.declare_objects(DOOR_OBJECTS)
+    learner.add_all(DOOR_WORLD)
+    return learner
+
+
+def test_negative_preconditions_may_name_declared_objects() -> None:
+    (move,) = (o for o in _door_learner(precondition_objects=True).domain().operators if o.add)
+    assert A("(locked d)") in move.negative_precondition  # never seen with the door locked
+    assert A("(light)") in move.precondition
+    # rooms bound to the parameters are not constants: the parameters stand for them
+    assert not any(o in ("a", "b", "c") for x in move.negative_precondition for o in x.args)
+    # positive preconditions stay over the parameters
+    assert all(o.startswith("?") for x in move.precondition for o in x.args)
+    (plain,) = (o for o in _door_learner().domain().operators if o.add)
+    assert A("(locked d)") not in plain.negative_precondition
+
+
+def test_declaring_objects_late_recomputes() -> None:
+    early = _door_learner(precondition_objects=True)
+    late = OperatorLearner(
+        LearnerConfig(mode="effects", negative_preconditions=True, precondition_objects=True)
+    )
+    late.add_all(DOOR_WORLD)
+    late.declare_objects(DOOR_OBJECTS)
+    assert late.domain() == early.domain()
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10_000))
+def test_negative_preconditions_over_objects_are_sound_on_their_data(seed: int) -> None:
+    data = [Transition(t.state, t.next_state) for t in random_walk(seed)]
+    learner = OperatorLearner(
+        LearnerConfig(mode="effects", negative_preconditions=True, precondition_objects=True)
+    )
+    learner.declare_objects({o: "object" for t in data for o in t.state.objects()})
+    learner.add_all(data)
+    ops = learner.domain().operators
+    for t in data:
+        if t.added or t.deleted:
+            assert any(
+                op.applicable(t.state, args) and op.apply(t.state, args) == t.next_state
+                for op in ops
+                for args in _groundings(op, t)
+            ), t
+
+
 def test_effects_mode_merges_identical_effects_and_keeps_lowest_cost() -> None:
     learner = learn([Transition(t.state, t.next_state, None, t.cost) for t in PICK], mode="effects")
     (op,) = learner.domain().operators
