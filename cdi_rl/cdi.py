@@ -30,7 +30,6 @@ Needs torch and stable-baselines3 (the ``rl`` extra) and Java for ENHSP (the ``p
 from __future__ import annotations
 
 import csv
-import json
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -613,7 +612,7 @@ def discover(
             progress.write("\n")
         if record is not None:
             for t in loop.recorded[written:]:
-                record.write(json.dumps(transition_to_json(t), separators=(",", ":")) + "\n")
+                record.write(transition_to_json(t) + "\n")
     if not callback.stopped:
         callback.evaluate()  # the last step's (or, after a stop, the same as the last row)
     last = callback.rows[-1]

@@ -11,6 +11,7 @@ import pytest
 from click.testing import CliRunner
 
 from cdi_plan.io.pddl_files import read_domain
+from cdi_plan.io.transitions import iter_records
 from cdi_plan.model import Atom, parse_atom
 from cdi_plan.problem import Goal
 from cdi_rl.cdi import _abstract
@@ -71,6 +72,9 @@ def test_a_short_cdi_run_writes_its_folder_and_reports_no_operator(tmp_path: Pat
     assert info["failed"] == "(reach_drop gripper can pick_bin drop_bin)"
     assert "(locked door)" in info["failure_state"]
     read_domain(folder / "imaginary.pddl")  # sigma_im is valid PDDL
+    with (folder / "transitions.jsonl").open(encoding="utf-8") as f:
+        recorded = list(iter_records(f, "transitions.jsonl"))  # what cdi-learn-ops reads
+    assert recorded and all(r.transition.state.facts for r in recorded)
     rows = (folder / "eval.csv").read_text().splitlines()
     assert rows[0].startswith("step,success_rate") and len(rows) >= 3
 
