@@ -46,13 +46,6 @@ class LearnerConfig:
     picks per transition."""
     negative_preconditions: bool = False
     """Learn negative preconditions (atoms false in every pre-state)."""
-    precondition_objects: bool = False
-    """With ``negative_preconditions``, let them name declared objects
-    (:meth:`OperatorLearner.declare_objects`) that are not the operator's parameters: a move
-    seen only with the door unlocked gets ``(not (locked door))``, an opening of the gripper
-    seen only with nothing held gets ``(not (grasped can))``. Positive preconditions and
-    effects stay over the parameters (an atom that merely held throughout the data, like
-    ``(locked door)`` before any unlocking, is no requirement)."""
     domain_name: str = "learned"
     """The name of the learned domain."""
     numeric_preconditions: Literal["general", "safe"] = "general"
@@ -61,6 +54,13 @@ class LearnerConfig:
     min_evidence: float = 3.0
     """Observed states violating a numeric bound (with the boolean preconditions holding) needed
     to keep it in ``general`` mode; one failed execution suffices."""
+    precondition_objects: bool = False
+    """With ``negative_preconditions``, let them name declared objects
+    (:meth:`OperatorLearner.declare_objects`) that are not the operator's parameters: a move
+    seen only with the door unlocked gets ``(not (locked door))``, an opening of the gripper
+    seen only with nothing held gets ``(not (grasped can))``. Positive preconditions and
+    effects stay over the parameters (an atom that merely held throughout the data, like
+    ``(locked door)`` before any unlocking, is no requirement)."""
 
 
 class OperatorLearner:
