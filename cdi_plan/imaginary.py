@@ -118,6 +118,7 @@ class ImaginaryDomain:
         }
         self._failures: dict[Atom, int] = {}  # known grounding -> step of its last failure
         self._failure_states: dict[Atom, frozenset[Atom]] = {}  # -> facts where it failed
+        self._refutations: dict[Atom, list[frozenset[Atom]]] = {}  # -> where it failed again
         self._resolutions: dict[Atom, frozenset[Atom]] = {}  # -> facts where it then worked
         self._origins: dict[str, str] = {}
         self._learned_failures: dict[Atom, int] = {}  # the same for learned operators
@@ -142,16 +143,24 @@ class ImaginaryDomain:
         A known operator is constrained (see the module documentation); a learned one gets the
         grounding excluded until a later transition achieves its effects. With the failure
         state ``state`` (``s_f``) of a known grounding, ``sigma_im`` also offers the imagined
-        repairs of :mod:`cdi_plan.hypotheses` until a transition achieves its effects.
+        repairs of :mod:`cdi_plan.hypotheses` until a transition achieves its effects. A later
+        failure of the same grounding in another state *refutes*: only the repairs whose
+        literal is false there too remain (testing a repair where it holds, as
+        :mod:`cdi_rl.cdi` does, refutes it).
 
         :raises LearningError: ``sigma_im`` has no operator of that name and arity.
         """
         self._step += 1
         if action.name in self.known_names:
             constrain(self.known, action, self.object_types)  # validates; rebuilt later
-            if state is not None:
+            if state is not None and action not in self._failure_states:
                 self._failure_states[action] = state.facts
                 self._resolutions.pop(action, None)
+            elif state is not None and state.facts != self._failure_states[action]:
+                again = self._refutations.setdefault(action, [])
+                if state.facts not in again:
+                    again.append(state.facts)
+                    self._changed()
             previous = self._failures.get(action)
             self._failures[action] = self._step
             if previous is not None and all(w < previous for w in self._achieved.values()):
@@ -241,7 +250,11 @@ class ImaginaryDomain:
 
     def hypotheses(self) -> tuple[Hypothesis, ...]:
         """Return the repairs ``sigma_im`` offers now (see :mod:`cdi_plan.hypotheses`)."""
-        return tuple(h for h, _ in self._hypotheses(self._constrained_known()))
+        return tuple(h for h, _ in self.hypothesis_operators())
+
+    def hypothesis_operators(self) -> tuple[tuple[Hypothesis, Operator], ...]:
+        """Return the repairs with their (parameterless) operators, unscaled."""
+        return tuple(self._hypotheses(self._constrained_known()))
 
     def domain(self) -> Domain:
         """Return the current ``sigma_im``."""
@@ -380,6 +393,8 @@ class ImaginaryDomain:
                 literals = [lit for lit in literals if literal_holds(lit, resolved)]
             else:
                 literals = candidate_literals(op, action, failure, vocabulary, reach)
+            again = self._refutations.get(action, ())
+            literals = [lit for lit in literals if not any(literal_holds(lit, s) for s in again)]
             for literal in literals:
                 hyp = Hypothesis(action, literal, confirmed=resolved is not None)
                 modelled = literal[0].name in self._modelled

@@ -17,10 +17,15 @@ established), :func:`discover`
    transition reaches the next checkpoint and from the ICM's curiosity otherwise (``[rewards]
    combine = "paper"``), relabelled counterfactually, with a dense potential towards each
    checkpoint's waypoint learned from experience (:mod:`cdi_rl.experience`);
-3. after each episode adds its symbolic transitions to ``T_k`` and ``sigma_im`` (the operator
+3. tests the imagined repairs: when an episode first reaches a state where a repair's
+   preconditions hold (``s_f``'s failed operator plus its literal), the world is snapshotted
+   there and, at the episode's end, ``o_f``'s own executor is run from it on a copy of the
+   world: a success confirms the repair, a failure refutes it (``sigma_im`` keeps only the
+   repairs false there too); the test steps count towards the budget;
+4. after each episode adds its symbolic transitions to ``T_k`` and ``sigma_im`` (the operator
    learner), applies the θ cost rule to the operators of the current plan from the episode's
    return, and (inside SAC's updates) trains the ICM;
-4. every ``[eval] every`` steps runs the deterministic policy; once its success rate reaches
+5. every ``[eval] every`` steps runs the deterministic policy; once its success rate reaches
    ``[cdi] eta`` it abstracts ``x = <I, pi, β>`` into ``o_discovery`` (preconditions: the
    facts of ``s_f``; effects: ``β`` against ``s_f``) and returns it as a :class:`Discovery`.
 
@@ -56,6 +61,7 @@ from cdi_rl.agent import sac_kwargs
 from cdi_rl.buffers import MachineReplayBuffer
 from cdi_rl.configs import TrainConfig
 from cdi_rl.curiosity import Curiosity
+from cdi_rl.envs.executors import Executor, execute
 from cdi_rl.envs.observation import field_slice
 from cdi_rl.envs.operators import Condition
 from cdi_rl.experience import Episode, Experience, Waypoints
@@ -171,6 +177,8 @@ class Discovery:
     :ivar mean_length: mean steps of the policy's successful evaluation runs.
     :ivar imagined: whether some imaginary plan was found on the way.
     :ivar failed: the failed grounding ``o_f``.
+    :ivar log: what the loop decided on the way (failed imagined steps, dearer hypotheses,
+        repair tests, planner trouble), one line each.
     """
 
     operator: Operator | None
@@ -185,6 +193,7 @@ class Discovery:
     mean_length: float = 0.0
     imagined: bool = False
     failed: Atom | None = None
+    log: tuple[str, ...] = ()
 
     @property
     def found(self) -> bool:
@@ -199,6 +208,77 @@ def _exact(value: float) -> Fraction:
 
 def _goal_state(ipt: StretchIPT) -> State:
     return State((ipt.start.facts - ipt.goal.negative) | ipt.goal.positive)
+
+
+class RepairTests:
+    """Test imagined repairs by running ``o_f``'s executor where they hold.
+
+    :param imaginary: ``sigma_im`` (its hypotheses are tested, its failures recorded).
+    :param failed: ``o_f``.
+    :param executor: ``o_f``'s executor (its budget bounds a test).
+    :param make_world: builds a copy of the world (unwrapped) to test in.
+    :param detector: observation -> symbolic state.
+    :param snapshot: returns the training world's snapshot now.
+    """
+
+    def __init__(
+        self,
+        imaginary: ImaginaryDomain,
+        failed: Atom,
+        executor: Executor,
+        make_world: Callable[[], gym.Env[Any, Any]],
+        detector: Any,
+        snapshot: Callable[[], Any],
+    ) -> None:
+        self.imaginary, self.failed, self.executor = imaginary, failed, executor
+        self.make_world, self.detector, self.snapshot = make_world, detector, snapshot
+        self.pending: dict[str, Any] = {}
+        self.tested: set[str] = set()
+        self.steps = 0
+        """Env steps the tests took (not yet handed to the step count)."""
+        self.log: list[str] = []
+        self._world: gym.Env[Any, Any] | None = None
+        self._ops: tuple[int, list[Operator]] = (-1, [])
+
+    def _untested(self) -> list[Operator]:
+        version = self.imaginary.version
+        if self._ops[0] != version:
+            ops = [op for h, op in self.imaginary.hypothesis_operators() if not h.confirmed]
+            self._ops = (version, ops)
+        return [op for op in self._ops[1] if op.name not in self.tested]
+
+    def watch(self, facts: frozenset[Atom]) -> None:
+        """Snapshot the world where an untested repair's preconditions first hold."""
+        state = State(facts)
+        for op in self._untested():
+            if op.name not in self.pending and op.applicable(state, ()):
+                self.pending[op.name] = self.snapshot()
+
+    def run(self) -> list[Transition]:
+        """Run the pending tests; return what they experienced (successes as transitions)."""
+        out: list[Transition] = []
+        for name, snap in list(self.pending.items()):
+            del self.pending[name]
+            self.tested.add(name)
+            if self._world is None:
+                self._world = self.make_world()
+            obs, _ = self._world.reset(options={"snapshot": snap})
+            result = execute(self._world, self.executor, obs, self.detector)
+            self.steps += result.steps
+            start, end = State(result.start.facts), State(result.end.facts)
+            if result.status == "success":
+                out.append(Transition(start, end, cost=max(result.steps, 1), episode="test"))
+                self.log.append(f"{name}: {self.failed} worked there: confirmed")
+            elif result.status in ("timeout", "episode_end"):
+                self.imaginary.fail(self.failed, start)
+                out.append(Transition(start, end, self.failed, success=False, episode="test"))
+                self.log.append(f"{name}: {self.failed} failed there too: refuted")
+        return out
+
+    def take_steps(self) -> int:
+        """Return the test steps since the last call."""
+        steps, self.steps = self.steps, 0
+        return steps
 
 
 class _Loop:
@@ -216,6 +296,7 @@ class _Loop:
         constrain_failed: bool = True,
     ) -> None:
         c = config.cdi
+        self.tests: RepairTests | None = None
         self.ipt, self.config, self.experience = ipt, config, experience
         self.object_types = dict(object_types)
         self.imaginary = ImaginaryDomain(
@@ -305,6 +386,10 @@ class _Loop:
 
     # -- episode ends -------------------------------------------------------------------
 
+    def take_test_steps(self) -> int:
+        """Return the env steps the repair tests took since the last call."""
+        return 0 if self.tests is None else self.tests.take_steps()
+
     def end_episodes(self, returns: Sequence[float]) -> bool:
         """Digest the finished episodes; return whether the machine changed."""
         finished = self.experience.pop()
@@ -316,6 +401,12 @@ class _Loop:
 
     def _end_episode(self, episode: Episode, ret: float) -> bool:
         transitions = list(episode.transitions)
+        if self.tests is not None:
+            tested = self.tests.run()
+            self.imaginary.observe_all(t for t in tested if t.success)
+            self.recorded.extend(tested)
+            self.log.extend(f"episode {self.episodes}: {line}" for line in self.tests.log)
+            self.tests.log.clear()
         success = bool(episode.states) and self.ipt.goal(State(episode.states[-1]))
         self.successes.append(success)
         composed = self._composed(episode) if success else None
@@ -445,6 +536,9 @@ class _Callback(BaseCallback):
             if self.loop.end_episodes(self.returns):
                 self.install(self.loop.plan)
             self.returns = []
+            self.offset += self.loop.take_test_steps()
+            if self.num_timesteps + self.offset >= self.total:
+                return False  # the repair tests used the rest of the budget
         if self.num_timesteps % self.loop.config.eval.every == 0:
             row = self.evaluate()
             if row["success_rate"] >= self.loop.config.cdi.eta:
@@ -535,6 +629,7 @@ def discover(
     constrain_failed: bool = True,
     controllers: Any = None,
     csv_path: Path | None = None,
+    executor: Executor | None = None,
 ) -> Discovery:
     """Run Curiosity-Driven Imagination on ``ipt`` (see the module docstring).
 
@@ -554,6 +649,8 @@ def discover(
     :param controllers: the world's scripted controllers (``toward``, ``carry_to``), for the
         landmark pokes of ``[cdi] explore``.
     :param csv_path: where to keep the evaluation rows up to date while learning.
+    :param executor: ``o_f``'s executor, to test the imagined repairs with (``[cdi]
+        test_repairs``; none: no tests).
     """
     c = config
     torch.set_num_threads(c.sac.torch_threads)
@@ -574,6 +671,13 @@ def discover(
         terminate_on_dead=dead,
     )  # fmt: skip
     loop = _Loop(ipt, known, c, object_types, prior, experience, planner, constrain_failed)
+    world = experience.unwrapped
+    if executor is not None and c.cdi.test_repairs and constrain_failed:
+        snapshot = world.snapshot  # type: ignore[attr-defined]
+        loop.tests = RepairTests(
+            loop.imaginary, ipt.failed, executor, make_world, detector, snapshot
+        )
+        experience.watch = loop.tests.watch
     loop.replan()
     env.set_machine(loop.plan.machine)
     eval_env.set_machine(loop.plan.machine)
@@ -599,6 +703,7 @@ def discover(
     callback.csv_path = csv_path
     if c.cdi.explore == "landmarks":
         callback.offset = _poke(env, model, loop, controllers, c.task.horizon, c.steps)
+        callback.offset += loop.take_test_steps()
         callback.init_callback(model)
         callback.install(loop.plan)
     written = 0
@@ -632,6 +737,7 @@ def discover(
         float(last["mean_length"]),
         loop.ever_planned,
         ipt.failed,
+        tuple(loop.log),
     )
 
 

@@ -231,12 +231,19 @@ class CDIConfig:
     """Width of the machine one-hot: the longest imagined plan used has ``slots - 2`` steps."""
     hypotheses: bool = True
     """Offer the failed operator's imagined repairs (``cdi_plan.hypotheses``)."""
+    test_repairs: bool = True
+    """Run the failed operator's executor where a repair's literal first holds (a snapshot,
+    replayed on a copy of the world at the episode's end): confirmed or refuted."""
     prior_episodes: int = 3
     """Episodes of the base plan in the base world recorded as prior experience (``T_k``)."""
-    planner: str = "enhsp"
-    """The unified-planning engine of the imaginary plans."""
+    planner: str = "enhsp-opt"
+    """The engine of the task and imaginary plans (``cdi-plan --planner`` names). Cost-optimal
+    by default: the θ rule and the dearer hypotheses act through operator costs, which a
+    satisficing search (``enhsp``) mostly ignores."""
     planner_timeout: float = 30.0
-    """Seconds per imaginary plan."""
+    """Seconds per plan."""
+    planner_fallback: str = "enhsp"
+    """The engine tried when ``planner`` times out (``""``: none)."""
     explore: Literal["landmarks", "none"] = "landmarks"
     """``"landmarks"``: before learning, poke every perceived landmark from ``s_f``
     (:mod:`cdi_rl.exploration`; the steps count towards the budget); ``"none"``: curiosity

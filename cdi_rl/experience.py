@@ -17,7 +17,7 @@ point in the can's frame). A checkpoint never entered has no waypoint (NaN).
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, SupportsFloat
 
@@ -99,6 +99,8 @@ class Experience(gym.Wrapper[Any, Any, Any, Any]):
         self._facts: frozenset[Atom] = frozenset()
         self._t = 0
         self._since = 0
+        self.watch: Callable[[frozenset[Atom]], None] | None = None
+        """Called with the new facts each time they change within an episode."""
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -133,6 +135,8 @@ class Experience(gym.Wrapper[Any, Any, Any, Any]):
             if len(self.entries) > self.max_entries:
                 del self.entries[: len(self.entries) - self.max_entries]
             self._facts, self._since = facts, 0
+            if self.watch is not None:
+                self.watch(facts)
         return obs, reward, terminated, truncated, info
 
     def _close(self) -> None:

@@ -395,6 +395,7 @@ class HybridAgent:
                 constrain_failed=result.status != "not_applicable",
                 controllers=self.controllers,
                 csv_path=folder / "eval.csv" if folder is not None else None,
+                executor=self._executor(ipt.failed),
             )
         finally:
             if record is not None:
@@ -436,6 +437,7 @@ def _write_discovery(folder: Path, ipt: StretchIPT, d: Discovery) -> None:
         "steps": d.steps,
         "success_rate": d.success_rate,
         "imaginary_plan": [str(a) for a in d.plan.steps],
+        "log": list(d.log),
         "hypotheses": [
             {
                 "literal": ("" if h.literal[1] else "not ") + str(h.literal[0]),
@@ -459,8 +461,19 @@ def _facts_only() -> Any:
 def _default_planner(config: TrainConfig) -> Any:
     from cdi_plan.planning.cache import PlanCache
     from cdi_plan.planning.planner import Planner, PlannerConfig
+    from cdi_plan.planning.result import PlanResult, PlanStatus
 
-    planner = Planner(
-        PlannerConfig(config.cdi.planner, config.cdi.planner_timeout), cache=PlanCache()
-    )
-    return planner.plan
+    c = config.cdi
+    cache = PlanCache()
+    planner = Planner(PlannerConfig(c.planner, c.planner_timeout), cache=cache)
+    if not c.planner_fallback or c.planner_fallback == c.planner:
+        return planner.plan
+    fallback = Planner(PlannerConfig(c.planner_fallback, c.planner_timeout), cache=cache)
+
+    def plan(domain: Domain, problem: Problem) -> PlanResult:
+        result = planner.plan(domain, problem)
+        if result.status is PlanStatus.TIMEOUT:
+            return fallback.plan(domain, problem)
+        return result
+
+    return plan

@@ -137,3 +137,18 @@ def test_a_hypothesis_about_what_the_known_model_ignores_is_cheaper(known: objec
     dom = im.domain()
     assert dom.operator("reach_drop-if-not-locked-door").cost == 2  # 1 + 1
     assert dom.operator("reach_drop-if-gripper_open-gripper").cost == 11  # 1 + 10
+
+
+def test_a_failure_in_another_state_refutes_the_repairs_that_held_there(known: object) -> None:
+    im = ImaginaryDomain(known, object_types=TYPES)  # type: ignore[arg-type]
+    im.fail(FAILED, S_F)
+    lowered = facts(*map(str, S_F.facts), "at(can,pick_bin)")
+    im.observe(Transition(S_F, UNLOCKED, cost=12))
+    im.observe(Transition(S_F, lowered, cost=2))
+    names = {literal_name(h.literal) for h in im.hypotheses()}
+    assert names == {"not-locked-door", "at-can-pick_bin", "at-can-drop_bin"}
+    im.fail(FAILED, lowered)  # reach_drop failed again with the can touching the bin
+    assert {literal_name(h.literal) for h in im.hypotheses()} == names - {"at-can-pick_bin"}
+    version = im.version
+    im.fail(FAILED, lowered)  # the same evidence again changes nothing
+    assert im.version == version

@@ -51,7 +51,10 @@ def test_beta_regresses_the_rest_of_the_plan() -> None:
 
 
 def test_a_short_cdi_run_writes_its_folder_and_reports_no_operator(tmp_path: Path) -> None:
-    agent = HybridAgent(tiny("locked"), out=tmp_path)  # type: ignore[arg-type]
+    cfg = tiny("locked")
+    # 200 steps: the pokes take half; repair tests (60 steps each) would take the rest
+    cfg = replace(cfg, cdi=replace(cfg.cdi, test_repairs=False))  # type: ignore[attr-defined]
+    agent = HybridAgent(cfg, out=tmp_path)  # type: ignore[arg-type]
     result = agent.run(0)
     assert not result.success
     assert [s.action for s in result.steps][-1] == "(reach_drop gripper can pick_bin drop_bin)"
@@ -246,3 +249,63 @@ def test_a_hypothesis_attempted_too_long_gets_dearer() -> None:
         loop.end_episodes([1.0])
     assert loop.imaginary.domain().operator(hyp.name).cost == 2 * before
     assert not loop.imaginary.domain().operator("not-locked").excluded  # it was achieved
+
+
+def test_repair_tests_refute_where_the_operator_still_fails_and_confirm_where_it_works() -> None:
+    from cdi_plan.hypotheses import literal_name
+    from cdi_plan.imaginary import ImaginaryDomain
+    from cdi_plan.model import State, Transition
+    from cdi_rl.cdi import RepairTests
+    from cdi_rl.envs import make_world, run_plan
+    from cdi_rl.envs.oracles import base_plan
+    from cdi_rl.envs.recording import OBJECT_TYPES
+
+    agent = HybridAgent(tiny("locked"))  # type: ignore[arg-type]
+    failed = parse_atom("reach_drop(gripper,can,pick_bin,drop_bin)")
+    executor = agent._executor(failed)
+    failure = _failure(agent)
+    s_f = failure.start.facts  # type: ignore[attr-defined]
+    unlocked = s_f - {parse_atom("locked(door)")}
+    # one step down from s_f: the can touches the pick bin, the door is still locked
+    world = make_world("tabletop", "locked").unwrapped
+    world.reset(options={"snapshot": failure.snapshot})  # type: ignore[attr-defined]
+    obs, *_ = world.step(np.array([0.0, 0.0, -1.0, 1.0]))
+    lowered = agent.detector(obs).facts
+    assert lowered == s_f | {parse_atom("at(can,pick_bin)")}
+
+    def sigma_im() -> ImaginaryDomain:
+        im = ImaginaryDomain(read_domain(DEFAULT_DOMAIN), object_types=OBJECT_TYPES)
+        im.fail(failed, State(s_f))
+        im.observe(Transition(State(s_f), State(unlocked), cost=5))  # something unlocked it
+        im.observe(Transition(State(s_f), State(lowered), cost=1))
+        return im
+
+    def names(im: ImaginaryDomain) -> set[str]:
+        return {literal_name(h.literal) for h in im.hypotheses()}
+
+    im = sigma_im()
+    assert names(im) == {"not-locked-door", "at-can-pick_bin", "at-can-drop_bin"}
+    tests = RepairTests(im, failed, executor, lambda: make_world("tabletop", "locked").unwrapped,
+                        agent.detector, world.snapshot)  # type: ignore[attr-defined]  # fmt: skip
+    tests.watch(s_f)  # every literal is false in s_f: nothing to test
+    assert tests.pending == {}
+    tests.watch(lowered)  # "reach_drop works if the can touches the pick bin": test it
+    (ran,) = tests.run()
+    assert not ran.success and ran.action == failed and ran.state.facts == lowered
+    assert names(im) == {"not-locked-door", "at-can-drop_bin"} and "refuted" in tests.log[0]
+    assert tests.take_steps() == executor.budget and tests.take_steps() == 0
+    tests.watch(lowered)  # tested once only
+    assert tests.pending == {}
+
+    # where nothing blocks the way the same executor reaches β: confirmed
+    im = sigma_im()
+    base = make_world("tabletop", "base").unwrapped
+    run_plan(base, base_plan()[:2], agent.detector, seed=0)
+    tests = RepairTests(im, failed, executor, lambda: make_world("tabletop", "base").unwrapped,
+                        agent.detector, base.snapshot)  # type: ignore[attr-defined]  # fmt: skip
+    tests.watch(unlocked)
+    (ran,) = tests.run()
+    assert ran.success and "confirmed" in tests.log[0]
+    im.observe(ran)
+    (hyp,) = im.hypotheses()
+    assert hyp.confirmed and literal_name(hyp.literal) == "not-locked-door"
