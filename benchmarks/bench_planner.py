@@ -5,10 +5,14 @@ Run from the repository root::
     python benchmarks/bench_planner.py                 # both tables
     python benchmarks/bench_planner.py --repeat 3 --sizes 10,100,1000
 
-Table 1 runs, side by side and interleaved on the same problems, (a) ``java -jar enhsp.jar`` on
-the original files with up-enhsp's ``enhsp`` options, (b) the library call ``plan(domain,
-problem)`` on in-memory values (no cache), (c) ``cdi-plan`` as a fresh process, (d) a cached
-re-plan. Table 2 plans in an imaginary domain grown to N learned operators (variants of the
+Table 1 runs, side by side and interleaved on the same problems (the order rotating from one
+round to the next), (a) ``java -jar enhsp.jar`` on the original files with up-enhsp's ``enhsp``
+options, (a') the same with the class-data archive cdi gives the JVM (``ClassArchive``), (b) the
+library call ``plan(domain, problem)`` on in-memory values (no cache), (c) ``cdi-plan`` as a
+fresh process, (d) a cached re-plan, (e) the library call with ``-XX:TieredStopAtLevel=1``.
+Overheads are paired: the median over rounds of (run / the raw run of the same round) - 1,
+in wall-clock time; CPU time (process and children) is printed beside it, being steadier on a
+loaded machine. Table 2 plans in an imaginary domain grown to N learned operators (variants of the
 known ones: extra preconditions, varied costs, as learning from different contexts gives),
 with and without pruning.
 """
@@ -18,6 +22,7 @@ from __future__ import annotations
 import argparse
 import json
 import random
+import resource
 import statistics
 import subprocess
 import sys
@@ -37,6 +42,7 @@ from cdi_plan.model import Atom  # noqa: E402
 from cdi_plan.pddl_build import domain_to_text  # noqa: E402
 from cdi_plan.planning.cache import PlanCache  # noqa: E402
 from cdi_plan.planning.enhsp import ENHSP_SEARCH, find_jar, find_java  # noqa: E402
+from cdi_plan.planning.enhsp_launch import ClassArchive  # noqa: E402
 from cdi_plan.planning.planner import Planner, PlannerConfig, plan  # noqa: E402
 from cdi_plan.problem import Problem  # noqa: E402
 from cdi_plan.pruning import prune  # noqa: E402
@@ -57,8 +63,9 @@ def timed(fn: Callable[[], object]) -> float:
     return time.perf_counter() - start
 
 
-def raw_enhsp(domain_file: Path, problem_file: Path) -> None:
-    cmd = [find_java(), "-jar", str(find_jar()), "-o", str(domain_file), "-f", str(problem_file)]
+def raw_enhsp(domain_file: Path, problem_file: Path, jvm: tuple[str, ...] = ()) -> None:
+    files = ["-o", str(domain_file), "-f", str(problem_file)]
+    cmd = [find_java(), *jvm, "-jar", str(find_jar()), *files]
     out = subprocess.run([*cmd, "-npm", *ENHSP_SEARCH["enhsp"]], capture_output=True, text=True)
     if "Found Plan:" not in out.stdout:
         raise RuntimeError(f"ENHSP failed on {problem_file}")
@@ -69,13 +76,6 @@ def cli(domain_file: Path, problem_file: Path) -> float:
     cmd = [sys.executable, "-m", "cdi_plan.cli.plan", str(domain_file), str(problem_file), "--json"]
     out = subprocess.run(cmd, capture_output=True, check=True, cwd=ROOT, text=True)
     return float(json.loads(out.stdout)["time"])
-
-
-def timed_with_engine(fn: Callable[[], float]) -> tuple[float, float]:
-    """Return the wall-clock seconds of ``fn`` and the engine seconds it reports."""
-    start = time.perf_counter()
-    engine = fn()
-    return time.perf_counter() - start, engine
 
 
 def library(domain: Domain, problem: Problem, jvm: tuple[str, ...] = ()) -> float:
@@ -89,52 +89,102 @@ def ms(seconds: float) -> str:
     return f"{seconds * 1000:9.1f}" if seconds >= 0.001 else f"{seconds * 1000:9.4f}"
 
 
+def cpu_seconds() -> float:
+    """Return the CPU seconds of this process and of its finished children so far."""
+    usage = [resource.getrusage(who) for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)]
+    return sum(u.ru_utime + u.ru_stime for u in usage)
+
+
+def measured(fn: Callable[[], object]) -> tuple[float, float, object]:
+    """Return the wall-clock and CPU seconds of ``fn`` and what it returned."""
+    cpu, start = cpu_seconds(), time.perf_counter()
+    out = fn()
+    return time.perf_counter() - start, cpu_seconds() - cpu, out
+
+
+def archive_options() -> tuple[str, ...]:
+    """Return the class-archive options cdi gives the JVM, writing the archive if needed."""
+    archive = ClassArchive.for_run((), 60.0)
+    if archive is not None and archive.writing:  # no archive yet: one run writes it
+        domain = read_domain(PROBLEMS[0][1])
+        library(domain, read_problem(PROBLEMS[0][2], domain))
+        archive = ClassArchive.for_run((), 60.0)
+    return archive.options if archive is not None else ()
+
+
+def paired(runs: list[float], raws: list[float]) -> float:
+    """Return the median over rounds of (run / the raw run of the same round) - 1."""
+    return statistics.median(x / y - 1 for x, y in zip(runs, raws, strict=True))
+
+
+def pct(ratio: float) -> str:
+    return f"{100 * ratio:+7.1f}%"
+
+
+VARIANTS = ("raw", "raw+cds", "library", "cdi-plan", "cached", "lib C1")
+
+
 def overhead_table(repeat: int) -> None:
-    print(f"Table 1: median wall-clock ms over {repeat} interleaved runs (engine: enhsp)")
-    print("  overhead: paired median of (run / raw-jar run next to it) - 1;")
-    print("  own: wall-clock time outside the engine process (printing, files, checks, states)")
-    print("  lib (C1): the library call with jvm_options=('-XX:TieredStopAtLevel=1',)")
-    print("  min: the fastest of the runs (least disturbed by other load on the machine)")
+    cds = archive_options()
+    print(f"Table 1: median wall-clock ms over {repeat} interleaved rounds (engine: enhsp)")
+    print("  raw: the bare jar, default JVM options; raw+cds: with cdi's class archive")
+    print(f"    ({' '.join(cds) or 'none: no cache folder'})")
+    print("  vs raw / vs raw+cds: paired median of (run / that raw run of the round) - 1")
+    print("  own: wall-clock time outside the engine process (files, checks, states, printing;")
+    print("    for cdi-plan also interpreter start, imports and parsing)")
+    print("  cpu: median CPU ms (process + children); lib C1: -XX:TieredStopAtLevel=1")
     header = (
-        "problem            raw jar   library  overhead   own ms   cdi-plan  overhead"
-        "   own ms     cached   lib (C1)   raw min   lib min   cli min"
+        "problem               raw  raw+cds  library  vs raw  vs cds      own cdi-plan  vs raw"
+        "  vs cds      own   cached   lib C1 |cpu: raw  raw+cds  library cdi-plan"
     )
     print(header)
     print("-" * len(header))
-    lib_ratios, cli_ratios, lib_own, cli_own = [], [], [], []
+    lib_r, lib_c, cli_r, cli_c, lib_own, cli_own = [], [], [], [], [], []
     for name, dfile, pfile in PROBLEMS:
         domain = read_domain(dfile)
         problem = read_problem(pfile, domain)
         cached_planner = Planner(PlannerConfig("enhsp"), PlanCache())
         cached_planner.plan(domain, problem)
-        raw, lib, proc, hit, own_l, own_c, c1 = [], [], [], [], [], [], []
-        for _ in range(repeat):
-            raw.append(timed(partial(raw_enhsp, dfile, pfile)))
-            wall, engine = timed_with_engine(partial(library, domain, problem))
-            lib.append(wall)
-            own_l.append(wall - engine)
-            wall, engine = timed_with_engine(partial(cli, dfile, pfile))
-            proc.append(wall)
-            own_c.append(wall - engine)
-            hit.append(timed(partial(cached_planner.plan, domain, problem)))
-            c1.append(timed(partial(library, domain, problem, C1)))
-        r, lb, c, h, fast = (statistics.median(x) for x in (raw, lib, proc, hit, c1))
-        lib_o = statistics.median(x / y - 1 for x, y in zip(lib, raw, strict=True))
-        cli_o = statistics.median(x / y - 1 for x, y in zip(proc, raw, strict=True))
-        lib_ratios.append(lib_o)
-        cli_ratios.append(cli_o)
-        lib_own.append(statistics.median(own_l))
-        cli_own.append(statistics.median(own_c))
+        runs: dict[str, Callable[[], object]] = {
+            "raw": partial(raw_enhsp, dfile, pfile),
+            "raw+cds": partial(raw_enhsp, dfile, pfile, cds),
+            "library": partial(library, domain, problem),
+            "cdi-plan": partial(cli, dfile, pfile),
+            "cached": partial(cached_planner.plan, domain, problem),
+            "lib C1": partial(library, domain, problem, C1),
+        }
+        wall: dict[str, list[float]] = {k: [] for k in VARIANTS}
+        cpu: dict[str, list[float]] = {k: [] for k in VARIANTS}
+        own: dict[str, list[float]] = {"library": [], "cdi-plan": []}
+        for i in range(repeat):
+            for k in VARIANTS[i % len(VARIANTS) :] + VARIANTS[: i % len(VARIANTS)]:
+                w, c, engine = measured(runs[k])
+                wall[k].append(w)
+                cpu[k].append(c)
+                if k in own:
+                    assert isinstance(engine, float)
+                    own[k].append(w - engine)
+        med = {k: statistics.median(v) for k, v in wall.items()}
+
+        lib_r.append(paired(wall["library"], wall["raw"]))
+        lib_c.append(paired(wall["library"], wall["raw+cds"]))
+        cli_r.append(paired(wall["cdi-plan"], wall["raw"]))
+        cli_c.append(paired(wall["cdi-plan"], wall["raw+cds"]))
+        lib_own.append(statistics.median(own["library"]))
+        cli_own.append(statistics.median(own["cdi-plan"]))
+        c = {k: statistics.median(v) for k, v in cpu.items()}
         print(
-            f"{name:16s} {ms(r)} {ms(lb)} {100 * lib_o:+8.1f}% {ms(lib_own[-1])} {ms(c)}"
-            f" {100 * cli_o:+8.1f}% {ms(cli_own[-1])} {ms(h)} {ms(fast)}"
-            f" {ms(min(raw))} {ms(min(lib))} {ms(min(proc))}"
+            f"{name:16s}{ms(med['raw'])}{ms(med['raw+cds'])}{ms(med['library'])}"
+            f"{pct(lib_r[-1])}{pct(lib_c[-1])}{ms(lib_own[-1])}{ms(med['cdi-plan'])}"
+            f"{pct(cli_r[-1])}{pct(cli_c[-1])}{ms(cli_own[-1])}{ms(med['cached'])}"
+            f"{ms(med['lib C1'])} |{ms(c['raw'])}{ms(c['raw+cds'])}{ms(c['library'])}"
+            f"{ms(c['cdi-plan'])}"
         )
     print(
-        f"median overhead: library {100 * statistics.median(lib_ratios):+.1f}% "
-        f"({1000 * statistics.median(lib_own):.1f} ms own), cdi-plan "
-        f"{100 * statistics.median(cli_ratios):+.1f}% "
-        f"({1000 * statistics.median(cli_own):.1f} ms own)"
+        f"median overhead vs raw (vs raw+cds): library {100 * statistics.median(lib_r):+.1f}%"
+        f" ({100 * statistics.median(lib_c):+.1f}%, {1000 * statistics.median(lib_own):.1f} ms"
+        f" own), cdi-plan {100 * statistics.median(cli_r):+.1f}%"
+        f" ({100 * statistics.median(cli_c):+.1f}%, {1000 * statistics.median(cli_own):.1f} ms own)"
     )
 
 

@@ -1,4 +1,4 @@
-"""``cdi-plan``: solve a PDDL problem and print the plan, its cost and (``--json``) its states.
+"""The ``cdi-plan`` command (see :mod:`cdi_plan.cli.plan`, its entry point): options, output.
 
 Exit status: 0 plan found, 1 proven unsolvable, 3 timeout, 2 bad input, missing planner or
 Java, or an engine crash; every failure prints one line on standard error.
@@ -13,13 +13,13 @@ from typing import Any
 import click
 
 from cdi_plan.cli.common import BAD_INPUT, NO_RESULT, TIMEOUT, fail, reporting_errors
-from cdi_plan.exceptions import PlanningError
-from cdi_plan.planning.early import EarlyRun
-from cdi_plan.planning.enhsp import ENHSP_SEARCH
+from cdi_plan.planning.early import EarlyRun, run_key, start_early
+from cdi_plan.planning.enhsp_launch import ENHSP_SEARCH
 from cdi_plan.planning.result import PlanResult, PlanStatus, state_to_json
 
 # The PDDL reader and printer (pddl, lark) are imported inside main(), after ENHSP has been
 # started on the files, so that the JVM's start-up and Python's imports and parsing overlap.
+# The program itself (cdi_plan.cli.plan.run) starts ENHSP even before importing this module.
 
 __all__ = ["main"]
 
@@ -47,6 +47,7 @@ def _json(result: PlanResult, problem: Any, domain_file: str, problem_file: str)
 
 
 @click.command(name="cdi-plan", context_settings={"help_option_names": ["-h", "--help"]})
+@click.pass_context
 @click.argument("domain_file", metavar="DOMAIN.pddl")
 @click.argument("problem_file", metavar="PROBLEM.pddl")
 @click.option("--json", "as_json", is_flag=True, help="Print the plan and every state as JSON.")
@@ -73,6 +74,7 @@ def _json(result: PlanResult, problem: Any, domain_file: str, problem_file: str)
     help="An option for java when ENHSP runs directly, e.g. -XX:TieredStopAtLevel=1 (repeatable).",
 )
 def main(
+    ctx: click.Context,
     domain_file: str,
     problem_file: str,
     as_json: bool,
@@ -81,7 +83,7 @@ def main(
     jvm_options: tuple[str, ...],
 ) -> None:
     """Solve PROBLEM.pddl in DOMAIN.pddl and print one (action arg ...) per line, then the cost."""
-    early = _start_early(planner, domain_file, problem_file, timeout, jvm_options)
+    early = _early_run(ctx.obj, planner, domain_file, problem_file, timeout, jvm_options)
     with reporting_errors():
         try:
             result, problem = _solve(
@@ -100,16 +102,20 @@ def main(
     sys.exit(0)
 
 
-def _start_early(
-    engine: str, domain_file: str, problem_file: str, timeout: float, jvm: tuple[str, ...]
+def _early_run(
+    started: object,
+    engine: str,
+    domain_file: str,
+    problem_file: str,
+    timeout: float,
+    jvm: tuple[str, ...],
 ) -> EarlyRun | None:
-    """Start a direct ENHSP engine on the files now; ``None`` if it cannot start."""
-    if engine not in ENHSP_SEARCH:
-        return None
-    try:
-        return EarlyRun(engine, domain_file, problem_file, timeout, jvm)
-    except (PlanningError, OSError):
-        return None  # the normal path reports a missing Java or ENHSP
+    """Return the run started from the raw command line if it fits the options, else a new one."""
+    if isinstance(started, EarlyRun):
+        if started.key == run_key(engine, domain_file, problem_file, timeout, jvm):
+            return started
+        started.cancel()
+    return start_early(engine, domain_file, problem_file, timeout, jvm)
 
 
 def _solve(
@@ -120,20 +126,14 @@ def _solve(
     jvm_options: tuple[str, ...],
     early: EarlyRun | None,
 ) -> tuple[PlanResult, Any]:
-    from cdi_plan.io.pddl_check import check_problem
     from cdi_plan.io.pddl_files import read_domain, read_problem
     from cdi_plan.planning.planner import Planner, PlannerConfig, result_from_answer
 
     domain = read_domain(domain_file)
-    problem = read_problem(problem_file, domain)
-    check_problem(problem, domain)
+    problem = read_problem(problem_file, domain)  # checked against the domain, with positions
     if early is not None:
         result = result_from_answer(domain, problem, engine, early.answer())
         if result is not None:
             return result, problem
-    config = PlannerConfig(engine, timeout, jvm_options=jvm_options)
+    config = PlannerConfig(engine, timeout, check=False, jvm_options=jvm_options)
     return Planner(config).plan(domain, problem), problem
-
-
-if __name__ == "__main__":  # pragma: no cover
-    main()

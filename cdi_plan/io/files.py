@@ -1,4 +1,8 @@
-"""Atomic file output: a reader never sees a half-written file, and errors leave none."""
+"""Atomic file output, and the folder where cdi keeps what it can rebuild.
+
+A reader never sees a half-written file, and errors leave none. The cache folder holds analysed
+grammars and the JVM's class archive of ENHSP.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +10,7 @@ import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["write_text_atomic"]
+__all__ = ["cache_dir", "write_text_atomic"]
 
 
 def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
@@ -20,3 +24,22 @@ def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def cache_dir() -> str | None:
+    """Return cdi's cache folder, created if needed; ``None``: no cache.
+
+    The folder is ``$CDI_CACHE_DIR``, else ``$XDG_CACHE_HOME/cdi`` or ``~/.cache/cdi``;
+    ``CDI_CACHE_DIR=''`` disables the cache, as does a folder that cannot be created.
+    """
+    root = os.environ.get("CDI_CACHE_DIR")
+    if root is None:
+        base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        root = os.path.join(base, "cdi")
+    if not root:
+        return None
+    try:
+        os.makedirs(root, exist_ok=True)
+    except OSError:
+        return None
+    return root

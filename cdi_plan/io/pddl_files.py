@@ -21,7 +21,7 @@ from typing import Any, TypeVar
 
 from cdi_plan.domain import OBJECT, Domain, Signature
 from cdi_plan.exceptions import InputError
-from cdi_plan.io.files import write_text_atomic
+from cdi_plan.io.files import cache_dir, write_text_atomic
 from cdi_plan.io.pddl_check import check_domain, check_problem
 from cdi_plan.io.problem_text import problem_to_text
 from cdi_plan.pddl_build import ROOT_TYPE, NameMap, domain_to_text
@@ -58,21 +58,14 @@ def _parser(kind: str) -> Any:
 def _grammar_cache(kind: str) -> str | None:
     """Return the file where lark may keep the analysed grammar, or ``None`` for no cache.
 
-    The folder is ``$CDI_CACHE_DIR``, else ``$XDG_CACHE_HOME/cdi`` or ``~/.cache/cdi``;
-    ``CDI_CACHE_DIR=''`` disables the cache, as does a folder that cannot be created.
+    The folder is :func:`~cdi_plan.io.files.cache_dir` (``$CDI_CACHE_DIR``, else
+    ``$XDG_CACHE_HOME/cdi`` or ``~/.cache/cdi``; ``CDI_CACHE_DIR=''``: no cache).
     """
     import lark
     import pddl
 
-    root = os.environ.get("CDI_CACHE_DIR")
+    root = cache_dir()
     if root is None:
-        base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-        root = os.path.join(base, "cdi")
-    if not root:
-        return None
-    try:
-        os.makedirs(root, exist_ok=True)
-    except OSError:
         return None
     return os.path.join(root, f"pddl-{pddl.__version__}-lark-{lark.__version__}-{kind}.grammar")
 

@@ -13,7 +13,6 @@ from click.testing import CliRunner
 from cdi_plan.cli.plan import main
 from cdi_plan.io.pddl_files import read_domain, read_problem
 from cdi_plan.model import parse_atom
-from cdi_plan.planning import enhsp
 from cdi_plan.planning.validate import simulate
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -121,7 +120,7 @@ def test_no_java_exits_2(monkeypatch: pytest.MonkeyPatch) -> None:
 def test_missing_up_enhsp_says_what_to_install(monkeypatch: pytest.MonkeyPatch) -> None:
     real = importlib.util.find_spec
     monkeypatch.setattr(
-        enhsp.importlib.util,
+        importlib.util,
         "find_spec",
         lambda name, *a: None if name == "up_enhsp" else real(name, *a),
     )

@@ -15,7 +15,6 @@ from cdi_plan.domain import Domain, Operator, Signature
 from cdi_plan.exceptions import InputError, PlanningError
 from cdi_plan.io.pddl_files import read_domain, read_problem
 from cdi_plan.model import Atom, State
-from cdi_plan.planning import enhsp
 from cdi_plan.planning.cache import PlanCache
 from cdi_plan.planning.enhsp import RawAnswer, parse_output
 from cdi_plan.planning.planner import Planner, PlannerConfig, _result, encode, plan
@@ -151,7 +150,7 @@ def test_missing_java_and_missing_enhsp_say_what_to_install(
     monkeypatch.undo()
     real = importlib.util.find_spec
     monkeypatch.setattr(
-        enhsp.importlib.util,
+        importlib.util,
         "find_spec",
         lambda name, *a: None if name == "up_enhsp" else real(name, *a),
     )

@@ -1,0 +1,48 @@
+"""``cdi-plan``: solve a PDDL problem and print the plan, its cost and (``--json``) its states.
+
+Exit status: 0 plan found, 1 proven unsolvable, 3 timeout, 2 bad input, missing planner or
+Java, or an engine crash; every failure prints one line on standard error.
+
+The program (:func:`run`, also ``python -m cdi_plan.cli.plan``) starts ENHSP on the files from
+a first reading of the command line before it imports click, the PDDL reader or anything else
+(:func:`~cdi_plan.planning.early.start_from_argv`), so that the JVM's start-up overlaps with
+them. :data:`main` is the click command itself (:mod:`cdi_plan.cli.plan_command`), imported on
+first use.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from cdi_plan.cli.plan_command import main
+
+__all__ = ["main", "run"]
+
+
+def run() -> None:
+    """Run ``cdi-plan`` on ``sys.argv``; exit with its status."""
+    from cdi_plan.planning.early import start_from_argv
+
+    early = start_from_argv(sys.argv[1:])
+    try:
+        from cdi_plan.cli.plan_command import main as command
+
+        command.main(obj=early)
+    finally:
+        if early is not None:
+            early.cancel()
+
+
+def __getattr__(name: str) -> Any:
+    """Import the click command :data:`main` when it is first asked for."""
+    if name != "main":
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    from cdi_plan.cli.plan_command import main
+
+    return main
+
+
+if __name__ == "__main__":  # pragma: no cover
+    run()
