@@ -10,6 +10,10 @@ solved too, as a check that the test problems are within the planner's reach. Us
 
     python benchmarks/bench_numeric.py [--domains counters zenotravel] [--transitions 1000]
         [--tests 8] [--timeout 60] [--probe /tmp/probe/bin/python] [--work /tmp/bench_numeric]
+        [--seed 0] [--cdi-only]
+
+``--seed`` is the random walk's seed (``cdi-walk --seed``); ``--cdi-only`` skips N-SAM and the
+true domain's check (for sweeps over seeds).
 
 Without the N-SAM environment (``--probe``) the benchmark stops and says what is missing:
 the generators live there too.
@@ -129,10 +133,11 @@ def generate(probe: str, domain: str, out: Path, tests: int) -> tuple[list[Path]
     return sorted(out.glob("p*.pddl")), sorted(out.glob("t*.pddl"))
 
 
-def walk(domain: Path, train: list[Path], n: int, out: Path) -> None:
+def walk(domain: Path, train: list[Path], n: int, out: Path, seed: int = 0) -> None:
     """Write ``n`` random-walk transitions over the training problems with ``cdi-walk``."""
     more = [a for p in train[1:] for a in ("--problem", str(p))]
     cmd = [*_cdi("cdi-walk"), str(domain), str(train[0]), *more, "-n", str(n), "-o", str(out)]
+    cmd += ["--seed", str(seed)]
     r = _run(cmd)
     if r.returncode:
         raise RuntimeError(f"cdi-walk failed: {r.stderr.strip()[-300:]}")
@@ -217,12 +222,15 @@ def bench_domain(args: argparse.Namespace, domain: str) -> dict[str, Any]:
     train, tests = generate(args.probe, domain, work, args.tests)
     true = work / "domain.pddl"
     jsonl = work / "walk.jsonl"
-    walk(true, train, args.transitions, jsonl)
-    row: dict[str, Any] = {"domain": domain, "transitions": args.transitions}
-    row["true"] = {"solving": score(true, true, tests, args.timeout)["solving"]}
+    walk(true, train, args.transitions, jsonl, args.seed)
+    row: dict[str, Any] = {"domain": domain, "transitions": args.transitions, "seed": args.seed}
     row["cdi"] = learn_cdi(jsonl, work / "cdi.pddl")
-    row["nsam"] = learn_nsam(args.probe, true, jsonl, work / "nsam.pddl")
-    for who in ("cdi", "nsam"):
+    learners = ["cdi"]
+    if not args.cdi_only:
+        row["true"] = {"solving": score(true, true, tests, args.timeout)["solving"]}
+        row["nsam"] = learn_nsam(args.probe, true, jsonl, work / "nsam.pddl")
+        learners.append("nsam")
+    for who in learners:
         path = work / f"{who}.pddl"
         if "error" not in row[who] and path.exists():
             row[who] |= score(path, true, tests, args.timeout)
@@ -239,10 +247,13 @@ def print_table(rows: list[dict[str, Any]]) -> None:
     print("| domain | learner | CPU s | num pre P/R | num eff P/R | all P/R | solving ratio |")
     print("|---|---|---:|---|---|---|---|")
     for row in rows:
-        slowest = max((t for _, t, _ in row["true"]["solving"]), default=0)
-        true = f"{_fmt_solving(row['true'])}, slowest {slowest:.0f} s"
-        print(f"| {row['domain']} | true domain | - | - | - | - | {true} |")
+        if "true" in row:
+            slowest = max((t for _, t, _ in row["true"]["solving"]), default=0)
+            true = f"{_fmt_solving(row['true'])}, slowest {slowest:.0f} s"
+            print(f"| {row['domain']} | true domain | - | - | - | - | {true} |")
         for who, label in (("cdi", "cdi"), ("nsam", "N-SAM")):
+            if who not in row:
+                continue
             res = row[who]
             if "error" in res or "solving" not in res:
                 why = res.get("error", "")[:80]
@@ -257,7 +268,8 @@ def print_table(rows: list[dict[str, Any]]) -> None:
         "Per-operator status (cdi: effects explained by the learned model; N-SAM: its own status):"
     )
     for row in rows:
-        print(f"- {row['domain']}: cdi: {_status(row['cdi'])}; N-SAM: {_status(row['nsam'])}")
+        nsam = f"; N-SAM: {_status(row['nsam'])}" if "nsam" in row else ""
+        print(f"- {row['domain']}: cdi: {_status(row['cdi'])}{nsam}")
 
 
 def time_zenotravel(args: argparse.Namespace) -> None:
@@ -265,7 +277,7 @@ def time_zenotravel(args: argparse.Namespace) -> None:
     if not (work / "domain.pddl").exists():
         return
     jsonl = work / "walk2k.jsonl"
-    walk(work / "domain.pddl", sorted(work.glob("p*.pddl")), 2000, jsonl)
+    walk(work / "domain.pddl", sorted(work.glob("p*.pddl")), 2000, jsonl, args.seed)
     cdi = learn_cdi(jsonl, work / "cdi2k.pddl")
     nsam = learn_nsam(args.probe, work / "domain.pddl", jsonl, work / "nsam2k.pddl")
     print()
@@ -294,6 +306,8 @@ def main() -> int:
     ap.add_argument("--work", default="/tmp/bench_numeric")
     ap.add_argument("--json", help="Also write the raw results here.")
     ap.add_argument("--no-timing", action="store_true", help="Skip the 2,000-transition timing.")
+    ap.add_argument("--seed", type=int, default=0, help="Seed of the random walks (cdi-walk).")
+    ap.add_argument("--cdi-only", action="store_true", help="Skip N-SAM and the true domain.")
     ap.add_argument("--from-json", help="Only print the table of results saved with --json.")
     args = ap.parse_args()
     if args.from_json:
@@ -311,7 +325,8 @@ def main() -> int:
         return 2
     print(
         f"# {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, "
-        f"{args.transitions} transitions, {args.tests} test problems, timeout {args.timeout:g} s"
+        f"{args.transitions} transitions, {args.tests} test problems, timeout {args.timeout:g} s, "
+        f"walk seed {args.seed}"
     )
     rows = []
     for domain in args.domains:
@@ -325,7 +340,7 @@ def main() -> int:
         if args.json:  # after every domain, so that an interrupted run keeps what it did
             Path(args.json).write_text(json.dumps(rows, indent=2, default=str))
     print_table(rows)
-    if not args.no_timing:
+    if not args.no_timing and not args.cdi_only:
         time_zenotravel(args)
     return 0
 

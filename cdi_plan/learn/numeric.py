@@ -5,13 +5,16 @@ operator that some action changes (*dynamic*; a bound on a fluent no action chan
 copy the problem's value), and for each direction (lower, upper), the candidates are the plain
 bound ``x >= min`` / ``x <= max`` and the relational bounds ``x ± y >= m`` / ``x ± y <= M`` with
 ``y`` another fluent of the operator or a product of two, the bounds taken from the pre-states.
-The candidate that is tight in the most distinct pre-states is kept, provided the data shows it
-matters: a failed execution violates it, or, were it not a precondition, the observed states
-would show at least ``min_evidence`` executions beyond it, and show none (see :func:`_best`).
-Without such evidence the direction stays unbounded, with one exception: a relational *guard* (a
-relation, bound 0, between fluents the operator does not change, such as ``x + y >= d``) whose
-other side the walks went past without executing the operator there is closed at the farthest
-executed value (:func:`_far_sides`).
+Candidates are chosen greedily, the one with the most evidence first: were it not a
+precondition, the observed states would show at least ``min_evidence`` executions beyond it, and
+show none, or a failed execution violates it (see :meth:`_Scorer.scores`). A bound whose constant
+is a value taken from the data (``x <= 7``, ``d + x >= -17``) must show ``ln K`` more, ``K`` the
+number of such candidates, since chance alone lets a few of many pass (:func:`_allowance`); a
+relation (bound 0, ``x + y >= d``) needs ``min_evidence``. Once all are chosen, a bound without
+enough evidence given all the others is dropped again (:func:`_prune`). Without such evidence a
+direction stays unbounded, with one exception: a relational *guard* (a relation between fluents
+the operator does not change) whose other side the walks went past without executing the
+operator there is closed at the farthest executed value (:func:`_far_sides`).
 
 ``safe`` mode instead keeps every bound that holds on the data (box and pairwise sums and
 differences of all fluents: an octagon around the observed pre-states, in the spirit of N-SAM's
@@ -193,20 +196,101 @@ def choose_conditions(
     if safe:
         return _finish([(c, _bound(c, exact)) for c in cands], monos)
     assert grounded is not None
+    score = _Scorer(data, grounded, min_evidence, _allowance(cands, data))
+    chosen = _forward(cands, score, exact, len(monos))
+    chosen = _prune(chosen, score, monos, changes, exact)
+    mask = _inside(chosen, grounded.values)
+    return _finish(chosen + _far_sides(chosen, monos, changes, exact, grounded.values[mask]), monos)
+
+
+def _allowance(cands: Sequence[_Candidate], data: np.ndarray) -> float:
+    """Return the evidence a bound with a constant from the data needs on top of the others.
+
+    There are many such candidates (``x + y >= -8``, ``d + x >= -17``, ``x1 + x2 <= 6``), and
+    were none of them a precondition, chance alone would show about ``K * exp(-e)`` of the ``K``
+    of them with evidence ``e`` or more (the evidence is minus the log of the chance of seeing no
+    execution beyond a bound that does not matter): ``ln K`` more is asked of them (Bonferroni).
+    """
+    offsets = sum(1 for c in cands if _fitted(c, _float_bound(c, data)))
+    return float(np.log(offsets)) if offsets > 1 else 0.0
+
+
+def _fitted(cand: _Candidate, bound: float) -> bool:
+    """Return whether the candidate's constant is a value taken from the data (not a relation)."""
+    return not cand.snapped and bound != 0
+
+
+def _float_bound(cand: _Candidate, data: np.ndarray) -> float:
+    if cand.snapped or not len(data):
+        return 0.0
+    values = data @ cand.vector(data.shape[1])
+    return float(values.min() if cand.op == ">=" else values.max())
+
+
+def _forward(
+    cands: list[_Candidate], score: _Scorer, exact: _ExactRows, width: int
+) -> list[tuple[_Candidate, Fraction]]:
+    """Choose bounds greedily, the one with the most evidence first, while one has enough."""
     chosen: list[tuple[_Candidate, Fraction]] = []
-    mask = np.ones(len(grounded.executed), dtype=bool)
-    fmask = np.ones(len(grounded.failed), dtype=bool)
-    while len(chosen) < 2 * len(monos):
-        best = _best(cands, data, grounded, mask, fmask, min_evidence)
+    cands = list(cands)
+    while len(chosen) < 2 * width:
+        mask = _inside(chosen, score.grounded.values)
+        fmask = _inside(chosen, score.grounded.failed)
+        best = score.best(cands, mask, fmask)
         if best is None:
             break
-        cand, bound = best[0], _bound(best[0], exact)
-        chosen.append((cand, bound))
-        cands.remove(cand)
-        mask &= _satisfies(cand, bound, grounded.values)
-        fmask &= _satisfies(cand, bound, grounded.failed)
-    far = _far_sides(chosen, monos, changes, exact, grounded.values[mask])
-    return _finish(chosen + far, monos)
+        chosen.append((best, _bound(best, exact)))
+        cands.remove(best)
+    return chosen
+
+
+def _prune(
+    chosen: list[tuple[_Candidate, Fraction]],
+    score: _Scorer,
+    monos: Sequence[Monomial],
+    changes: Callable[[Atom], bool],
+    exact: _ExactRows,
+) -> list[tuple[_Candidate, Fraction]]:
+    """Drop, weakest first, the bounds without enough evidence once all the others are chosen.
+
+    A bound chosen early may be implied by later ones (sailing's ``y - d >= 1.5``, nearly the sum
+    of ``x + y >= d`` and ``y - x >= d``), and a bound chosen late may stand in for the far side
+    of a guard (``d + x >= -17`` cutting off what ``y - x <= d + 25`` would): each bound is
+    scored again on the groundings that satisfy all the other bounds and the far sides
+    (:func:`_far_sides`) the others close.
+    """
+    chosen = list(chosen)
+    values, failed = score.grounded.values, score.grounded.failed
+    while chosen:
+        weakest: tuple[float, int] | None = None
+        for i, (cand, bound) in enumerate(chosen):
+            others = chosen[:i] + chosen[i + 1 :]
+            far = _far_sides(others, monos, changes, exact, values[_inside(others, values)])
+            if any(_same(cand, bound, *side) for side in far):
+                continue  # the far side of another guard: closed there anyway
+            others += far
+            evidence = score.evidence(cand, _inside(others, values), _inside(others, failed))
+            if evidence < score.need and (weakest is None or evidence < weakest[0]):
+                weakest = (evidence, i)
+        if weakest is None:
+            break
+        del chosen[weakest[1]]
+    return chosen
+
+
+def _same(a: _Candidate, a_bound: Fraction, b: _Candidate, b_bound: Fraction) -> bool:
+    """Return whether two bounds are the same half-space (``e >= m`` is ``-e <= -m``)."""
+    if (a.coefs, a.op) == (b.coefs, b.op):
+        return a_bound == b_bound
+    return (a.coefs, a.op) == (_negated(b.coefs), _FLIP[b.op]) and a_bound == -b_bound
+
+
+def _inside(chosen: Sequence[tuple[_Candidate, Fraction]], matrix: np.ndarray) -> np.ndarray:
+    """Return which rows of ``matrix`` satisfy every chosen bound."""
+    mask = np.ones(len(matrix), dtype=bool)
+    for cand, bound in chosen:
+        mask &= _satisfies(cand, bound, matrix)
+    return mask
 
 
 _FLIP = {">=": "<=", "<=": ">="}
@@ -338,52 +422,75 @@ def _satisfies(cand: _Candidate, bound: Fraction, matrix: np.ndarray) -> np.ndar
     return np.asarray(values <= float(bound) + slack)
 
 
-def _best(
-    cands: list[_Candidate],
-    data: np.ndarray,
-    grounded: Grounded,
-    mask: np.ndarray,
-    fmask: np.ndarray,
-    need: float,
-) -> tuple[_Candidate, float] | None:
-    """Return the candidate with the most evidence (at least ``need``), all scored at once."""
-    if not cands:
-        return None
-    width = data.shape[1]
-    vectors = np.stack([c.vector(width) for c in cands], axis=1)  # width x C
-    lower = np.array([c.op == ">=" for c in cands])
-    projected = data @ vectors
-    extremes = np.where(lower, projected.min(axis=0), projected.max(axis=0))
-    bounds = np.where([c.snapped for c in cands], 0.0, extremes)
-    slack = 1e-9 * np.maximum(1.0, np.abs(bounds))
-    scores = np.zeros(len(cands))
-    rows = grounded.values[mask]
-    if len(rows):
-        values = rows @ vectors
-        inside = np.where(lower, values >= bounds - slack, values <= bounds + slack)
-        n_in = inside.sum(axis=0)
-        executed = (inside & grounded.executed[mask][:, None]).sum(axis=0)
-        # the rate of execution inside, estimated low ((e - 1) / n_in): one execution is no rate
-        with np.errstate(divide="ignore", invalid="ignore"):
-            scores = np.where(
-                n_in > 0, (len(rows) - n_in) * np.maximum(executed - 1, 0) / n_in, 0.0
-            )
-    failed = grounded.failed[fmask] if len(grounded.failed) else grounded.failed
-    if len(failed):
-        fv = failed @ vectors
-        outside = np.where(lower, fv < bounds - slack, fv > bounds + slack)
-        scores = scores + need * outside.sum(axis=0)
-    best: tuple[_Candidate, float] | None = None
-    best_key: tuple[float, bool, float, int] | None = None
-    for cand, score, bound in zip(cands, scores.tolist(), bounds.tolist(), strict=True):
-        if score < need:
-            continue
-        # ties: a bound of 0, then the smallest constant (a bound relative to another fluent,
-        # such as value + 1 <= max_int, over a copy of this problem's number), then fewer terms
-        key = (round(score, 9), cand.snapped, -abs(bound), -len(cand.coefs))
-        if best_key is None or key > best_key:
-            best, best_key = (cand, score), key
-    return best
+class _Scorer:
+    """The evidence of candidate bounds on the sampled groundings (see :meth:`scores`)."""
+
+    def __init__(self, data: np.ndarray, grounded: Grounded, need: float, allowance: float) -> None:
+        self.data, self.grounded, self.need, self.allowance = data, grounded, need, allowance
+
+    def scores(
+        self, cands: Sequence[_Candidate], mask: np.ndarray, fmask: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Return the evidence of each candidate on the masked groundings, and its bound.
+
+        Of the groundings that satisfy the boolean preconditions (and the bounds already
+        chosen: ``mask``), ``n_in`` lie inside the bound, ``e`` of them executed, ``n_out``
+        outside, none executed. Were the bound irrelevant, about ``n_out * (e - 1) / n_in``
+        executions would lie outside (the rate estimated low: one execution is no rate): that is
+        the evidence, less the allowance for a constant taken from the data
+        (:func:`_allowance`). A failed execution violating the bound counts ``need`` by itself.
+        """
+        width = self.data.shape[1]
+        vectors = np.stack([c.vector(width) for c in cands], axis=1)  # width x C
+        lower = np.array([c.op == ">=" for c in cands])
+        projected = self.data @ vectors
+        extremes = np.where(lower, projected.min(axis=0), projected.max(axis=0))
+        snapped = np.array([c.snapped for c in cands])
+        bounds = np.where(snapped, 0.0, extremes)
+        slack = 1e-9 * np.maximum(1.0, np.abs(bounds))
+        scores = np.zeros(len(cands))
+        rows = self.grounded.values[mask]
+        if len(rows):
+            values = rows @ vectors
+            inside = np.where(lower, values >= bounds - slack, values <= bounds + slack)
+            n_in = inside.sum(axis=0)
+            executed = (inside & self.grounded.executed[mask][:, None]).sum(axis=0)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                scores = np.where(
+                    n_in > 0, (len(rows) - n_in) * np.maximum(executed - 1, 0) / n_in, 0.0
+                )
+        fitted = ~snapped & (bounds != 0)
+        scores = np.maximum(scores - np.where(fitted, self.allowance, 0.0), 0.0)
+        failed = self.grounded.failed[fmask]
+        if len(failed):
+            fv = failed @ vectors
+            outside = np.where(lower, fv < bounds - slack, fv > bounds + slack)
+            scores = scores + self.need * outside.sum(axis=0)
+        return scores, bounds
+
+    def evidence(self, cand: _Candidate, mask: np.ndarray, fmask: np.ndarray) -> float:
+        """Return the evidence of one candidate."""
+        return float(self.scores([cand], mask, fmask)[0][0])
+
+    def best(
+        self, cands: Sequence[_Candidate], mask: np.ndarray, fmask: np.ndarray
+    ) -> _Candidate | None:
+        """Return the candidate with the most evidence (at least ``need``)."""
+        if not cands:
+            return None
+        scores, bounds = self.scores(cands, mask, fmask)
+        best: _Candidate | None = None
+        best_key: tuple[float, bool, float, int] | None = None
+        for cand, score, bound in zip(cands, scores.tolist(), bounds.tolist(), strict=True):
+            if score < self.need:
+                continue
+            # ties: a bound of 0, then the smallest constant (a bound relative to another
+            # fluent, such as value + 1 <= max_int, over a copy of this problem's number), then
+            # fewer terms
+            key = (round(score, 9), cand.snapped, -abs(bound), -len(cand.coefs))
+            if best_key is None or key > best_key:
+                best, best_key = cand, key
+        return best
 
 
 def _finish(

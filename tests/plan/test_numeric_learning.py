@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cdi_plan.exceptions import InputError
+from cdi_plan.io.transitions import iter_records
 from cdi_plan.learn import LearnerConfig, OperatorLearner
 from cdi_plan.learn.numeric_fit import fit_effect
 from cdi_plan.model import Atom, FluentMap, State, Transition, parse_atom, parse_lifted_atom
@@ -191,6 +192,44 @@ def test_a_guard_stays_one_sided_when_executions_reach_the_farthest_state() -> N
     assert learner.domain().operator("grab").numeric_precondition == (
         NumericCondition(offset, ">="),
     )
+
+
+def _learn_file(path: Path) -> OperatorLearner:
+    learner = OperatorLearner()
+    for record in iter_records(path.read_text(encoding="utf-8").splitlines(), str(path)):
+        learner.declare_objects(record.objects)
+        learner.add(record.transition)
+    return learner
+
+
+def test_a_band_guard_is_learned_without_a_spurious_offset(fixtures: Path) -> None:
+    """``scan`` needs ``0 <= x + y - h <= 8`` and ``0 <= y - x - h <= 8`` (fixture README).
+
+    The walk also gives ``x + h * y >= -4`` (a constant from the data) more evidence than any
+    side of the band; kept, it hid the far side ``y - x - h <= 8``. Checked far from the
+    training levels (-4..4), where a copied constant or an open side shows.
+    """
+    domain = _learn_file(fixtures / "numeric" / "survey" / "walk.jsonl").domain()
+    assert [op.name for op in domain.operators if op.numeric_precondition] == ["scan"]
+    scan = domain.operator("scan")
+    for h in (-60, 100):
+        for x in range(-20, 21):
+            for y in range(h - 25, h + 26):
+                fluents = {Atom("x", ("r",)): x, Atom("y", ("r",)): y, Atom("h", ("s0",)): h}
+                state = State(frozenset(), FluentMap(fluents))
+                band = 0 <= x + y - h <= 8 and 0 <= y - x - h <= 8
+                assert scan.applicable(state, ("r", "s0")) is band, (x, y, h)
+
+
+def test_degenerate_numeric_data_does_not_crash() -> None:
+    """Constant and collinear columns, repeated rows, failures inside every bound."""
+    same = [Transition(S(a=1, b=2), S(a=2, b=2), Atom("go")) for _ in range(3)]
+    line = [Transition(S(a=k, b=2 * k), S(a=k + 1, b=2 * k), Atom("go")) for k in range(5)]
+    failed = [Transition(S(a=1, b=2), S(a=1, b=2), Atom("go"), success=False)]
+    for data in (same, line, same + failed, line + failed, failed):
+        learner = OperatorLearner()
+        learner.add_all(data)
+        domain_to_text(learner.domain())
 
 
 def test_a_fluent_cannot_become_undefined_in_labelled_data() -> None:
