@@ -175,6 +175,11 @@ class ImaginaryDomain:
             self._learned_failures[action] = self._step
         self._changed()
 
+    def forgive(self, action: Atom) -> None:
+        """Undo :meth:`fail` for a grounding of a learned operator (no-op if not failed)."""
+        if self._learned_failures.pop(action, None) is not None:
+            self._changed()
+
     def observe(self, transition: Transition) -> None:
         """Add one transition: a failure constrains, a success is learned from.
 
@@ -297,6 +302,18 @@ class ImaginaryDomain:
     def known_names(self) -> frozenset[str]:
         """Return the names of the known operators."""
         return frozenset(op.name for op in self.known.operators)
+
+    def experienced(self, action: Atom) -> bool:
+        """Return whether some transition achieved the ground effects of ``action``.
+
+        A grounding of a learned operator that nothing ever achieved is the learner's
+        generalisation ("enters any location"), not experience.
+        """
+        op = next((o for o in self.domain().operators if o.name == action.name), None)
+        if op is None or len(op.parameters) != action.arity:
+            return False
+        add, delete = self._ground_effect(op, action.args)
+        return self._achieved_since(add, delete, -1)
 
     def _achieved_since(self, add: frozenset[Atom], delete: frozenset[Atom], step: int) -> bool:
         """Return whether a transition after ``step`` added ``add`` and deleted ``delete``."""

@@ -467,15 +467,27 @@ class _Loop:
         if action.name in self.imaginary.known_names or self.attempts[action] < patience:
             return False
         del self.attempts[action]
-        if self.imaginary.origin(action.name) != action.name:  # a hypothesis: make it dearer
+        what = f"episode {self.episodes}: {action} attempted {patience}+ steps"
+        hypothesis = self.imaginary.origin(action.name) != action.name
+        if hypothesis or self.imaginary.experienced(action):
+            # the policy may just not have learned it yet: make it dearer
             self.imaginary.scale([action.name], 2)
-            self.log.append(f"episode {self.episodes}: {action} attempted {patience}+ steps: x2")
-        else:
-            self.imaginary.fail(action)
-            self.log.append(
-                f"episode {self.episodes}: {action} attempted {patience}+ steps: failed"
-            )
+            self.log.append(f"{what}: x2")
+            return True
+        self.imaginary.fail(action)  # imagined only, never experienced: a generalisation
+        if self._solvable():
+            self.log.append(f"{what}: failed")
+        else:  # excluding it leaves no plan at all: keep it, dearer
+            self.imaginary.forgive(action)
+            self.imaginary.scale([action.name], 2)
+            self.log.append(f"{what}: x2 (without it there is no plan)")
         return True
+
+    def _solvable(self) -> bool:
+        """Return whether ``sigma_im`` has a plan now (a timeout or an error counts as yes)."""
+        domain = self.imaginary.domain()
+        result = self.planner(domain, self.problem(domain))
+        return bool(result.found or result.status.value != "unsolvable")
 
     def _composed(self, episode: Episode) -> Transition | None:
         """Return the run of ``o_f`` that reached ``β``, as one transition.

@@ -153,7 +153,7 @@ class _NoExperience:
         return out
 
 
-def test_a_learned_step_attempted_too_long_is_failed_and_the_plan_changes() -> None:
+def test_a_learned_step_attempted_too_long_is_failed_or_made_dearer() -> None:
     from cdi_plan.model import State, Transition
     from cdi_plan.planning.result import PlanResult, PlanStatus
     from cdi_rl.cdi import StretchIPT, _Loop
@@ -171,29 +171,50 @@ def test_a_learned_step_attempted_too_long_is_failed_and_the_plan_changes() -> N
     ipt = StretchIPT(parse_atom("reach_drop(gripper,can,pick_bin,drop_bin)"), "timeout",
                      State(s_f), None, goal, (), "tabletop", "locked", np.zeros(40))  # fmt: skip
     leave = parse_atom("not-at_gripper(gripper,pick_bin)")
-    calls: list[int] = []
+    other = parse_atom("drop(gripper,can,pick_bin)")
 
-    def planner(domain: object, problem: object) -> PlanResult:
-        calls.append(1)
-        ops = {o.name for o in domain.operators}  # type: ignore[attr-defined]
-        if "not-at_gripper" in ops and not domain.operator("not-at_gripper").excluded:  # type: ignore[attr-defined]
-            return PlanResult(PlanStatus.FOUND, (leave,), (State(away),))
-        return PlanResult(PlanStatus.UNSOLVABLE)
+    def run(experienced: bool, alternative: bool) -> tuple[_Loop, object]:
+        def planner(domain: object, problem: object) -> PlanResult:
+            op = domain.operator("not-at_gripper")  # type: ignore[attr-defined]
+            if ("gripper", "pick_bin") not in op.excluded:
+                return PlanResult(PlanStatus.FOUND, (leave,), (State(away),))
+            if alternative:
+                return PlanResult(PlanStatus.FOUND, (other,), (State(away),))
+            return PlanResult(PlanStatus.UNSOLVABLE)
 
-    cfg = replace(tiny("locked"), cdi=replace(tiny("locked").cdi, patience=250))  # type: ignore[attr-defined]
-    exp = _NoExperience()
-    loop = _Loop(ipt, read_domain(DEFAULT_DOMAIN), cfg, OBJECT_TYPES, (), exp, planner)  # type: ignore[arg-type]
-    loop.imaginary.observe(Transition(State(s_f), State(away), cost=3))  # a learned "leave"
-    loop.replan()
-    assert loop.plan.steps == (leave,)
-    stuck = Episode((), (s_f,), (0,), 100)  # never left the pick bin
-    for i in range(3):
-        exp.episodes.append(stuck)
-        loop.end_episodes([0.0])
-        assert loop.plan.steps == ((leave,) if i < 2 else ())
-    assert any("failed" in line for line in loop.log)
-    op = loop.imaginary.domain().operator("not-at_gripper")
-    assert ("gripper", "pick_bin") in op.excluded
+        cfg = replace(tiny("locked"), cdi=replace(tiny("locked").cdi, patience=250))  # type: ignore[attr-defined]
+        exp = _NoExperience()
+        loop = _Loop(ipt, read_domain(DEFAULT_DOMAIN), cfg, OBJECT_TYPES, (), exp, planner)  # type: ignore[arg-type]
+        # a learned "leave": from the pick bin itself, or only from the drop bin (so leaving
+        # the pick bin is the learner's generalisation, never experienced)
+        start = (
+            s_f
+            if experienced
+            else facts("at_gripper(gripper,drop_bin)", "grasped(can)", "locked(door)")
+        )
+        loop.imaginary.observe(Transition(State(start), State(away), cost=3))
+        loop.replan()
+        assert loop.plan.steps == (leave,)
+        stuck = Episode((), (s_f,), (0,), 100)  # never left the pick bin
+        for _ in range(3):
+            exp.episodes.append(stuck)
+            loop.end_episodes([0.0])
+        return loop, loop.imaginary.domain().operator("not-at_gripper")
+
+    # imagined only, another plan exists: the grounding is failed (excluded)
+    loop, op = run(experienced=False, alternative=True)
+    assert loop.plan.steps == (other,)
+    assert ("gripper", "pick_bin") in op.excluded  # type: ignore[attr-defined]
+    assert any(line.endswith("steps: failed") for line in loop.log)
+    # imagined only, but nothing else plans: kept, twice as dear
+    loop, op = run(experienced=False, alternative=False)
+    assert loop.plan.steps == (leave,) and not op.excluded  # type: ignore[attr-defined]
+    assert any("without it there is no plan" in line for line in loop.log)
+    assert op.cost == 2 * 3  # type: ignore[attr-defined]
+    # experienced from s_f: the policy just has not learned it yet; twice as dear
+    loop, op = run(experienced=True, alternative=True)
+    assert loop.plan.steps == (leave,) and not op.excluded  # type: ignore[attr-defined]
+    assert any(line.endswith("steps: x2") for line in loop.log)
 
 
 def test_novelties_one_after_another_write_one_report(tmp_path: Path) -> None:
