@@ -37,7 +37,7 @@ from __future__ import annotations
 import csv
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from itertools import pairwise
 from pathlib import Path
@@ -53,6 +53,7 @@ from stable_baselines3.common.utils import set_random_seed
 
 from cdi_plan.costs import CostRule, CostRuleConfig, ReplanSchedule
 from cdi_plan.domain import Domain, Operator
+from cdi_plan.hypotheses import literal_name
 from cdi_plan.imaginary import ImaginaryConfig, ImaginaryDomain
 from cdi_plan.io.transitions import transition_to_json
 from cdi_plan.model import Atom, State, Transition
@@ -179,6 +180,9 @@ class Discovery:
     :ivar failed: the failed grounding ``o_f``.
     :ivar log: what the loop decided on the way (failed imagined steps, dearer hypotheses,
         repair tests, planner trouble), one line each.
+    :ivar repair: the confirmed repair of ``o_f`` (its grounding with the literals it needs,
+        run by ``o_f``'s executor) when ``o_discovery`` only brings the world to its
+        preconditions (``[cdi] delegate_repairs``); ``None`` otherwise.
     """
 
     operator: Operator | None
@@ -194,6 +198,7 @@ class Discovery:
     imagined: bool = False
     failed: Atom | None = None
     log: tuple[str, ...] = ()
+    repair: Operator | None = None
 
     @property
     def found(self) -> bool:
@@ -297,6 +302,9 @@ class _Loop:
     ) -> None:
         c = config.cdi
         self.tests: RepairTests | None = None
+        self.repair: Operator | None = None
+        """The confirmed repair of ``o_f`` once learning was delegated to it (``[cdi]
+        delegate_repairs``): ``β`` is then its preconditions."""
         self.ipt, self.config, self.experience = ipt, config, experience
         self.object_types = dict(object_types)
         self.imaginary = ImaginaryDomain(
@@ -409,11 +417,12 @@ class _Loop:
             self.tests.log.clear()
         success = bool(episode.states) and self.ipt.goal(State(episode.states[-1]))
         self.successes.append(success)
-        composed = self._composed(episode) if success else None
+        composed = self._composed(episode) if success and self.repair is None else None
         if composed is not None:
             transitions.append(composed)
         self.imaginary.observe_all(transitions)
         self.recorded.extend(transitions)
+        delegated = self._delegate()
         plan_ops = [a.name for a in self.plan.steps]
         if self.steps >= self.cost_from:
             update = self.costs.end_episode(ret, plan_ops)
@@ -423,7 +432,7 @@ class _Loop:
         self.steps += episode.steps
         rejected = self._attempts(episode)
         gap = self.config.cdi.replan_on_change
-        due = self.schedule.due(self.episodes) or rejected
+        due = self.schedule.due(self.episodes) or rejected or delegated
         stale = (
             gap > 0
             and self.imaginary.version != self._planned_version
@@ -432,6 +441,36 @@ class _Loop:
         if due or stale:
             return self.replan()
         return False
+
+    def _delegate(self) -> bool:
+        """Once a repair of ``o_f`` is confirmed, learn only to reach its preconditions.
+
+        The repair (``o_f``'s grounding plus the literals that held where it then worked) is
+        executed by ``o_f``'s own executor, so the policy only has to bring the world there:
+        ``β`` becomes the repair's preconditions. Returns whether that happened now.
+        """
+        if self.repair is not None or not self.config.cdi.delegate_repairs:
+            return False
+        confirmed = [
+            (h, op)
+            for h, op in self.imaginary.hypothesis_operators()
+            if h.confirmed and h.action == self.ipt.failed
+        ]
+        if not confirmed:
+            return False
+        known = self.imaginary.known.operator(self.ipt.failed.name)
+        first = confirmed[0][1]
+        pre = frozenset().union(*(op.precondition for _, op in confirmed))
+        neg = frozenset().union(*(op.negative_precondition for _, op in confirmed))
+        name = f"{known.name}-if-" + "-and-".join(literal_name(h.literal) for h, _ in confirmed)
+        self.repair = replace(first, name=name, precondition=pre, negative_precondition=neg,
+                              cost=known.cost)  # fmt: skip
+        self.ipt = replace(self.ipt, goal=Condition(pre, neg))
+        self.log.append(
+            f"episode {self.episodes}: {name} confirmed: learning to reach its preconditions, "
+            f"{self.ipt.failed.name}'s executor does the rest"
+        )
+        return True
 
     def _attempts(self, episode: Episode) -> bool:
         """Count the steps spent on each imagined step; act on one tried too long.
@@ -535,6 +574,7 @@ class _Callback(BaseCallback):
     def install(self, plan: ImaginedPlan) -> None:
         for env in self.envs:
             env.set_machine(plan.machine)
+            _set_goal(env, self.loop.ipt.goal)
         buf = getattr(self.model, "replay_buffer", None)
         assert isinstance(buf, MachineReplayBuffer)
         spec = buf.rewards_spec
@@ -599,6 +639,15 @@ class _Callback(BaseCallback):
         )
         self.progress.write(text[:160].ljust(160))
         self.progress.flush()
+
+
+def _set_goal(env: gym.Env[Any, Any], goal: Condition) -> None:
+    """Point the :class:`TaskSuccess` wrapper inside ``env`` at ``goal``."""
+    inner: Any = env
+    while inner is not None and not isinstance(inner, TaskSuccess):
+        inner = getattr(inner, "env", None)
+    if inner is not None:
+        inner.goal = goal
 
 
 def make_ipt_env(
@@ -735,11 +784,11 @@ def discover(
     last = callback.rows[-1]
     policy = LearnedPolicy(model, loop.plan.machine, slots, detector)
     ok = last["success_rate"] >= c.cdi.eta
-    operator = _abstract(ipt, float(last["mean_length"])) if ok else None
+    operator = _abstract(loop.ipt, float(last["mean_length"]), loop.repair) if ok else None
     return Discovery(
         operator,
         Condition(ipt.start.facts),
-        ipt.goal,
+        loop.ipt.goal,
         policy,
         int(model.num_timesteps) + callback.offset,
         float(last["success_rate"]),
@@ -750,6 +799,7 @@ def discover(
         loop.ever_planned,
         ipt.failed,
         tuple(loop.log),
+        loop.repair if ok else None,
     )
 
 
@@ -794,18 +844,26 @@ def _poke(
         env.reset()  # closes the episode in T_k
         if loop.end_episodes([ret]):
             env.set_machine(loop.plan.machine)
+            _set_goal(env, loop.ipt.goal)
     loop.replan()
     loop.cost_from = loop.steps + model.learning_starts
     return steps
 
 
-def _abstract(ipt: StretchIPT, length: float) -> Operator:
-    """Return ``o_discovery``: preconditions the facts of ``s_f``, effects ``β`` against it."""
+def _abstract(ipt: StretchIPT, length: float, repair: Operator | None = None) -> Operator:
+    """Return ``o_discovery``: preconditions the facts of ``s_f``, effects ``β`` against it.
+
+    With a ``repair`` the operator prepares it: it is named after the repair's literals
+    (``not-locked-door-discovered``).
+    """
     facts = ipt.start.facts
     add = frozenset(ipt.goal.positive - facts)
     delete = frozenset(ipt.goal.negative & facts)
+    name = f"{ipt.failed.name}-discovered"
+    if repair is not None:
+        name = repair.name.replace(f"{ipt.failed.name}-if-", "") + "-discovered"
     return Operator(
-        name=f"{ipt.failed.name}-discovered",
+        name=name,
         precondition=frozenset(facts),
         add=add,
         delete=delete,

@@ -231,6 +231,9 @@ class CDIConfig:
     """Width of the machine one-hot: the longest imagined plan used has ``slots - 2`` steps."""
     hypotheses: bool = True
     """Offer the failed operator's imagined repairs (``cdi_plan.hypotheses``)."""
+    delegate_repairs: bool = True
+    """Once a repair is confirmed, learn only to reach its preconditions: ``o_f``'s executor
+    runs the rest (``o_discovery`` prepares the repaired operator, both join the domain)."""
     test_repairs: bool = True
     """Run the failed operator's executor where a repair's literal first holds (a snapshot,
     replayed on a copy of the world at the episode's end): confirmed or refuted."""

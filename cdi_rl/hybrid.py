@@ -115,13 +115,21 @@ class Knowledge:
 
     :ivar domain: the known domain with failed groundings ruled out and discovered operators.
     :ivar learned: discovered operator name -> its executor.
+    :ivar repairs: repaired operator name (a failed grounding with the preconditions it was
+        found to need, ``reach_drop-if-not-locked-door``) -> the known operator whose executor
+        runs it.
     """
 
     domain: Domain
     learned: dict[str, Executor] = field(default_factory=dict)
+    repairs: dict[str, str] = field(default_factory=dict)
 
-    def add(self, failed: Atom | None, operator: Operator, executor: Executor) -> None:
-        """Add a discovered operator (ruling the failed grounding out when given)."""
+    def add(self, failed: Atom | None, operator: Operator, executor: Executor | None) -> None:
+        """Add a discovered operator (ruling the failed grounding out when given).
+
+        :param executor: its executor (``None``: one the agent already has, see
+            :meth:`add_repair`).
+        """
         domain = self.domain
         if failed is not None:
             domain = constrain(domain, failed, OBJECT_TYPES)
@@ -137,18 +145,27 @@ class Knowledge:
             tuple(sorted(constants.items())),
             tuple(sorted(ops, key=lambda o: o.name)),
         )
-        self.learned[operator.name] = executor
+        if executor is not None:
+            self.learned[operator.name] = executor
+
+    def add_repair(self, operator: Operator, origin: str) -> None:
+        """Add a repaired grounding, run by the executor of the known operator ``origin``."""
+        self.add(None, operator, None)
+        self.repairs[operator.name] = origin
 
     def save(self, folder: Path) -> None:
-        """Write ``domain.pddl`` and one sub-folder per learned executor."""
+        """Write ``domain.pddl``, ``repairs.json`` and one sub-folder per learned executor."""
         folder.mkdir(parents=True, exist_ok=True)
         write_domain(folder / "domain.pddl", self.domain)
+        if self.repairs:
+            text = json.dumps(self.repairs, indent=1, sort_keys=True) + "\n"
+            (folder / "repairs.json").write_text(text, "utf-8")
         for name, ex in self.learned.items():
-            sub = folder / "executors" / name
-            sub.mkdir(parents=True, exist_ok=True)
             policy = ex.policy
             if not isinstance(policy, LearnedPolicy):
-                continue
+                continue  # a scripted executor: the code that made it makes it again
+            sub = folder / "executors" / name
+            sub.mkdir(parents=True, exist_ok=True)
             policy.model.save(sub / "policy.zip")
             from cdi_rl.rm_io import write_json
 
@@ -175,6 +192,8 @@ class Knowledge:
         from cdi_rl.rm_io import read_json
 
         knowledge = cls(read_domain(folder / "domain.pddl"))
+        if (folder / "repairs.json").exists():
+            knowledge.repairs = dict(json.loads((folder / "repairs.json").read_text("utf-8")))
         for sub in (
             sorted((folder / "executors").glob("*")) if (folder / "executors").exists() else []
         ):
@@ -287,7 +306,7 @@ class HybridAgent:
     def _executor(self, action: Atom) -> Executor:
         if action.name in self.knowledge.learned:
             return self.knowledge.learned[action.name]
-        ex = self.base.get(action.name)
+        ex = self.base.get(self.knowledge.repairs.get(action.name, action.name))
         if ex is None:
             raise InputError(f"no executor for {action}: the domain's operator has none")
         return ex
@@ -415,6 +434,8 @@ class HybridAgent:
             self.knowledge.add(
                 failed if result.status != "not_applicable" else None, discovery.operator, ex
             )
+            if discovery.repair is not None:
+                self.knowledge.add_repair(discovery.repair, failed.name)
         if folder is not None:
             _write_discovery(folder, ipt, discovery)
         return discovery
@@ -446,9 +467,9 @@ def _write_discovery(folder: Path, ipt: StretchIPT, d: Discovery) -> None:
             for h in d.imaginary.hypotheses()
         ],
     }
-    if d.operator is not None:
-        one = Domain("discovered", (), (), (), (), (d.operator,))
-        info["operator"] = domain_to_text(one)
+    for key, op in (("operator", d.operator), ("repair", d.repair)):
+        if op is not None:
+            info[key] = domain_to_text(Domain("discovered", (), (), (), (), (op,)))
     (folder / "discovery.json").write_text(json.dumps(info, indent=1) + "\n", "utf-8")
 
 

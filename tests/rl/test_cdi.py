@@ -271,6 +271,17 @@ def test_a_hypothesis_attempted_too_long_gets_dearer() -> None:
     assert loop.imaginary.domain().operator(hyp.name).cost == 2 * before
     assert not loop.imaginary.domain().operator("not-locked").excluded  # it was achieved
 
+    # reach_drop then works where the door is unlocked: the repair is confirmed, and the
+    # policy now only has to reach its preconditions (reach_drop's executor does the rest)
+    assert loop.repair is None
+    worked = Transition(State(unlocked), State(at_drop), cost=30)
+    exp.episodes.append(Episode((worked,), (unlocked, at_drop), (0, 30), 30))
+    loop.end_episodes([1.0])
+    assert loop.repair is not None and loop.repair.name == hyp.name
+    assert loop.ipt.goal.positive == facts("at_gripper(gripper,pick_bin)", "grasped(can)")
+    assert loop.ipt.goal.negative == facts("locked(door)")
+    assert any("learning to reach its preconditions" in line for line in loop.log)
+
 
 def test_repair_tests_refute_where_the_operator_still_fails_and_confirm_where_it_works() -> None:
     from cdi_plan.hypotheses import literal_name
@@ -330,3 +341,49 @@ def test_repair_tests_refute_where_the_operator_still_fails_and_confirm_where_it
     im.observe(ran)
     (hyp,) = im.hypotheses()
     assert hyp.confirmed and literal_name(hyp.literal) == "not-locked-door"
+
+
+def test_a_repair_runs_on_the_known_executor_after_the_operator_that_prepares_it(
+    tmp_path: Path,
+) -> None:
+    from cdi_plan.hypotheses import hypothesis_operator
+    from cdi_rl.cdi import StretchIPT
+    from cdi_rl.envs import make_world
+    from cdi_rl.envs.observation import field_slice
+    from cdi_rl.envs.operators import Condition
+    from cdi_rl.hybrid import Knowledge
+
+    agent = HybridAgent(tiny("locked"))  # type: ignore[arg-type]
+    failed = parse_atom("reach_drop(gripper,can,pick_bin,drop_bin)")
+    failure = _failure(agent)
+    world = make_world("tabletop", "locked").unwrapped
+    obs, _ = world.reset(options={"snapshot": failure.snapshot})  # type: ignore[attr-defined]
+    home = tuple(float(v) for v in obs[field_slice("gripper_pos")])
+    c = Controllers()
+    unlock = c.visit("lock")
+
+    def unlock_and_return(o: np.ndarray) -> np.ndarray:  # a stand-in for the learned policy
+        return unlock(o) if o[12] > 0.5 else c.toward(o, home, 1.0)  # type: ignore[arg-type]
+
+    # what CDI hands back once "reach_drop works when the door is not locked" is confirmed
+    known = agent.knowledge.domain.operator("reach_drop")
+    repair = hypothesis_operator(known, failed, (parse_atom("locked(door)"), False),
+                                 name="reach_drop-if-not-locked-door", extra_cost=0)  # fmt: skip
+    goal = Condition(repair.precondition, repair.negative_precondition)
+    ipt = StretchIPT(failed, "timeout", failure.start, failure.snapshot, goal, (),  # type: ignore[attr-defined]
+                     "tabletop", "locked", np.zeros(40))  # fmt: skip
+    op = _abstract(ipt, 30.0, repair)
+    assert op.name == "not-locked-door-discovered"
+    assert op.delete == {parse_atom("locked(door)")} and not op.add
+    ex = Executor(op.name, Condition(ipt.start.facts), unlock_and_return, goal, 100,
+                  parse_atom(op.name))  # fmt: skip
+    agent.knowledge.add(failed, op, ex)
+    agent.knowledge.add_repair(repair, "reach_drop")
+    again = agent.run(0, learn=False)
+    assert again.success, again.message
+    names = [s.action.split()[0].strip("()") for s in again.steps]
+    assert names == ["reach_pick", "pick", op.name, repair.name, "drop"]
+    agent.knowledge.save(tmp_path)
+    loaded = Knowledge.load(tmp_path, agent.detector)
+    assert loaded.repairs == {repair.name: "reach_drop"}
+    assert repair.name in {o.name for o in loaded.domain.operators}
