@@ -347,7 +347,7 @@ class HybridAgent:
             obs, _ = env.reset(options={"snapshot": result.snapshot})
             ex = self.knowledge.learned[discovery.operator.name]
             done = execute(env, ex, obs, self.detector)
-            records.append(StepRecord(ex.name, done.status, done.steps))
+            records.append(StepRecord(str(ex.action or ex.name), done.status, done.steps))
             obs, state = done.obs, done.end
             nxt = self._plan(state) if done.success else None
             if nxt is None:
