@@ -241,6 +241,8 @@ class RepairTests:
         self.tested: set[str] = set()
         self.steps = 0
         """Env steps the tests took (not yet handed to the step count)."""
+        self.total = 0
+        """Env steps all tests took."""
         self.log: list[str] = []
         self._world: gym.Env[Any, Any] | None = None
         self._ops: tuple[int, list[Operator]] = (-1, [])
@@ -259,10 +261,15 @@ class RepairTests:
             if op.name not in self.pending and op.applicable(state, ()):
                 self.pending[op.name] = self.snapshot()
 
-    def run(self) -> list[Transition]:
-        """Run the pending tests; return what they experienced (successes as transitions)."""
+    def run(self, budget: int) -> list[Transition]:
+        """Run the pending tests that fit in ``budget`` env steps; return what they experienced.
+
+        A test needs the executor's whole budget to be conclusive; one that does not fit waits.
+        """
         out: list[Transition] = []
         for name, snap in list(self.pending.items()):
+            if budget < self.executor.budget:
+                break
             del self.pending[name]
             self.tested.add(name)
             if self._world is None:
@@ -270,6 +277,8 @@ class RepairTests:
             obs, _ = self._world.reset(options={"snapshot": snap})
             result = execute(self._world, self.executor, obs, self.detector)
             self.steps += result.steps
+            self.total += result.steps
+            budget -= result.steps
             start, end = State(result.start.facts), State(result.end.facts)
             if result.status == "success":
                 out.append(Transition(start, end, cost=max(result.steps, 1), episode="test"))
@@ -405,16 +414,23 @@ class _Loop:
         for i, episode in enumerate(finished):
             ret = returns[i] if i < len(returns) else 0.0
             changed |= self._end_episode(episode, ret)
+        if self._run_tests() and self._delegate():
+            changed |= self.replan()
         return changed
+
+    def _run_tests(self) -> bool:
+        """Run the pending repair tests that fit in the budget; return whether any ran."""
+        if self.tests is None or not self.tests.pending:
+            return False
+        tested = self.tests.run(self.config.steps - self.steps - self.tests.total)
+        self.imaginary.observe_all(t for t in tested if t.success)
+        self.recorded.extend(tested)
+        self.log.extend(f"episode {self.episodes}: {line}" for line in self.tests.log)
+        self.tests.log.clear()
+        return bool(tested)
 
     def _end_episode(self, episode: Episode, ret: float) -> bool:
         transitions = list(episode.transitions)
-        if self.tests is not None:
-            tested = self.tests.run()
-            self.imaginary.observe_all(t for t in tested if t.success)
-            self.recorded.extend(tested)
-            self.log.extend(f"episode {self.episodes}: {line}" for line in self.tests.log)
-            self.tests.log.clear()
         success = bool(episode.states) and self.ipt.goal(State(episode.states[-1]))
         self.successes.append(success)
         composed = self._composed(episode) if success and self.repair is None else None
@@ -829,8 +845,8 @@ def _poke(
         policy = poke.policy(ctl, grip)
         ret = 0.0
         for _ in range(horizon):
-            if steps >= budget // 2:
-                break
+            if steps + (loop.tests.total if loop.tests is not None else 0) >= budget // 2:
+                break  # the pokes (and the repair tests they led to) take half at most
             action = policy(obs[: len(obs) - env.slots])
             nxt, reward, terminated, truncated, info = env.step(action)
             steps += 1

@@ -322,7 +322,8 @@ def test_repair_tests_refute_where_the_operator_still_fails_and_confirm_where_it
     tests.watch(s_f)  # every literal is false in s_f: nothing to test
     assert tests.pending == {}
     tests.watch(lowered)  # "reach_drop works if the can touches the pick bin": test it
-    (ran,) = tests.run()
+    assert tests.run(executor.budget - 1) == [] and tests.pending  # no room left: it waits
+    (ran,) = tests.run(1000)
     assert not ran.success and ran.action == failed and ran.state.facts == lowered
     assert names(im) == {"not-locked-door", "at-can-drop_bin"} and "refuted" in tests.log[0]
     assert tests.take_steps() == executor.budget and tests.take_steps() == 0
@@ -336,7 +337,7 @@ def test_repair_tests_refute_where_the_operator_still_fails_and_confirm_where_it
     tests = RepairTests(im, failed, executor, lambda: make_world("tabletop", "base").unwrapped,
                         agent.detector, base.snapshot)  # type: ignore[attr-defined]  # fmt: skip
     tests.watch(unlocked)
-    (ran,) = tests.run()
+    (ran,) = tests.run(1000)
     assert ran.success and "confirmed" in tests.log[0]
     im.observe(ran)
     (hyp,) = im.hypotheses()
