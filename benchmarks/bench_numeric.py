@@ -220,6 +220,22 @@ def _fmt_solving(res: dict[str, Any]) -> str:
 def bench_domain(args: argparse.Namespace, domain: str) -> dict[str, Any]:
     work = Path(args.work) / domain
     train, tests = generate(args.probe, domain, work, args.tests)
+    return bench_problems(args, domain, work, train, tests)
+
+
+def bench_problems(
+    args: argparse.Namespace,
+    domain: str,
+    work: Path,
+    train: list[Path],
+    tests: list[Path],
+    nsam_domain: Path | None = None,
+) -> dict[str, Any]:
+    """Walk ``train``, learn with cdi (and N-SAM), score on ``tests``; ``work/domain.pddl`` is true.
+
+    ``args`` gives ``transitions``, ``seed``, ``timeout``, ``probe`` and ``cdi_only``;
+    ``nsam_domain`` is the file N-SAM reads its partial domain from (default the true domain).
+    """
     true = work / "domain.pddl"
     jsonl = work / "walk.jsonl"
     walk(true, train, args.transitions, jsonl, args.seed)
@@ -228,7 +244,7 @@ def bench_domain(args: argparse.Namespace, domain: str) -> dict[str, Any]:
     learners = ["cdi"]
     if not args.cdi_only:
         row["true"] = {"solving": score(true, true, tests, args.timeout)["solving"]}
-        row["nsam"] = learn_nsam(args.probe, true, jsonl, work / "nsam.pddl")
+        row["nsam"] = learn_nsam(args.probe, nsam_domain or true, jsonl, work / "nsam.pddl")
         learners.append("nsam")
     for who in learners:
         path = work / f"{who}.pddl"
@@ -296,6 +312,19 @@ def time_zenotravel(args: argparse.Namespace) -> None:
         )
 
 
+def probe_problem(probe: str) -> str | None:
+    """Return what is wrong with the N-SAM environment ``probe``, or None when it is usable."""
+    if not os.access(probe, os.X_OK):
+        return (
+            f"{probe}: no such Python; create the N-SAM environment first: python -m venv "
+            "/tmp/probe && /tmp/probe/bin/pip install n-sam pddl-plus-parser pypddl-datasets"
+        )
+    missing = _run([probe, "-c", "import sam_learning, pddl_plus_parser, pypddl_datasets"])
+    if missing.returncode:
+        return f"{probe}: missing package: {missing.stderr.strip().splitlines()[-1]}"
+    return None
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     ap.add_argument("--domains", nargs="+", default=list(DOMAINS), choices=list(DOMAINS))
@@ -313,15 +342,9 @@ def main() -> int:
     if args.from_json:
         print_table(json.loads(Path(args.from_json).read_text()))
         return 0
-    if not os.access(args.probe, os.X_OK):
-        print(
-            f"{args.probe}: no such Python; create the N-SAM environment first: python -m venv "
-            "/tmp/probe && /tmp/probe/bin/pip install n-sam pddl-plus-parser pypddl-datasets"
-        )
-        return 2
-    missing = _run([args.probe, "-c", "import sam_learning, pddl_plus_parser, pypddl_datasets"])
-    if missing.returncode:
-        print(f"{args.probe}: missing package: {missing.stderr.strip().splitlines()[-1]}")
+    problem = probe_problem(args.probe)
+    if problem:
+        print(problem)
         return 2
     print(
         f"# {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, "

@@ -12,9 +12,10 @@ line becomes one component: its ``state`` and ``next_state`` become ``State`` ob
 ``TrajectoryParser.parse_state`` (the parser N-SAM uses for its own ``.trajectory`` files, fed the
 expressions ``(p a b)`` and ``(= (f a) v)`` that such a file holds), its ``action`` an
 ``ActionCall``. Lines are grouped into one observation per ``episode``; the objects and their
-types come from the line's ``objects`` map. Unsuccessful lines are passed as unsuccessful
-components (N-SAM skips them). The partial domain is the true domain read with
-``partial_parsing=True`` (types, predicates, functions; no preconditions or effects).
+types come from the line's ``objects`` map. A domain declaring ``(total-cost)`` gets it in every
+state, summed from the lines' ``cost`` from 0 at each episode's start. Unsuccessful lines are
+passed as unsuccessful components (N-SAM skips them). The partial domain is the true domain read
+with ``partial_parsing=True`` (types, predicates, functions; no preconditions or effects).
 """
 
 from __future__ import annotations
@@ -51,17 +52,31 @@ def _state_ast(state: dict[str, Any]) -> list[Any]:
     return ast
 
 
+def _add_total_cost(rec: dict[str, Any], before: float) -> None:
+    """Put ``(total-cost)`` into the record's states: the episode's sum of ``cost`` so far.
+
+    cdi-walk writes action costs as each step's ``cost`` (absent: 0), not as a state fluent, and
+    N-SAM needs every declared fluent in every state.
+    """
+    rec["state"]["(total-cost)"] = before
+    rec["next_state"]["(total-cost)"] = round(before + rec.get("cost", 0), 9)
+
+
 def _observations(domain: Any, path: Path) -> list[Any]:
     from pddl_plus_parser.lisp_parsers import TrajectoryParser
     from pddl_plus_parser.models import ActionCall, Observation, PDDLObject
 
     by_episode: dict[str, Any] = {}
     parsers: dict[str, Any] = {}
+    costs: dict[str, float] = {}
     for line in path.read_text(encoding="utf-8").splitlines():
         if not line.strip():
             continue
         rec = json.loads(line)
         episode = str(rec.get("episode", "0"))
+        if "total-cost" in domain.functions:
+            _add_total_cost(rec, costs.setdefault(episode, 0.0))
+            costs[episode] = rec["next_state"]["(total-cost)"]
         if episode not in by_episode:
             objects = {
                 name.lower(): PDDLObject(name.lower(), domain.types[t.lower()])

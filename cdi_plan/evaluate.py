@@ -414,6 +414,7 @@ def _by_name(actions: Iterable[pddl.core.Action], which: str) -> dict[str, pddl.
 
 
 _NO_PRECONDITION = re.compile(r"(:parameters\s*\([^()]*\))(\s*:effect)", re.IGNORECASE)
+_EMPTY_PRECONDITION = re.compile(r":precondition\s*\(\s*\)", re.IGNORECASE)
 _TYPES = re.compile(r"\(\s*:types\b([^()]*)\)", re.IGNORECASE)
 _OBJECT_TAG = re.compile(r"-\s*object\b", re.IGNORECASE)
 _ROOT = "cdi-object-root"
@@ -449,6 +450,35 @@ def _object_as_root(text: str) -> str:
     return text[: found.start()] + types + rest
 
 
+_REQUIREMENTS = re.compile(r"\(\s*:requirements\b([^()]*)\)", re.IGNORECASE)
+_DOMAIN_NAME = re.compile(r"\(\s*domain\s+[^\s()]+\s*\)", re.IGNORECASE)
+_IMPLIED = (
+    (re.compile(r"\(\s*:types\b", re.IGNORECASE), ":typing"),
+    (re.compile(r"\(\s*:functions\b", re.IGNORECASE), ":numeric-fluents"),
+    (re.compile(r"\btotal-cost\b", re.IGNORECASE), ":action-costs"),
+)
+
+
+def _implied_requirements(text: str) -> str:
+    """Declare ``:typing``, ``:numeric-fluents`` and ``:action-costs`` where they are used.
+
+    pddl 0.5 rejects ``(:types ...)``, ``(:functions ...)`` and ``total-cost`` without their
+    requirement; unified-planning and ENHSP accept them (its test domains leave them out).
+    """
+    found = _REQUIREMENTS.search(text)
+    have = found.group(1).lower().split() if found else []
+    missing = [req for pattern, req in _IMPLIED if pattern.search(text) and req not in have]
+    if not missing:
+        return text
+    if found:
+        return text[: found.end(1)] + " " + " ".join(missing) + text[found.end(1) :]
+    name = _DOMAIN_NAME.search(text)
+    if name is None:
+        return text
+    clause = " (:requirements " + " ".join(missing) + ")"
+    return text[: name.end()] + clause + text[name.end() :]
+
+
 def read_pddl_domain(path: str | os.PathLike[str]) -> pddl.core.Domain:
     """Parse a PDDL domain file with the :mod:`pddl` package (see :func:`parse_pddl_domain`).
 
@@ -468,17 +498,21 @@ def read_pddl_domain(path: str | os.PathLike[str]) -> pddl.core.Domain:
 def parse_pddl_domain(text: str, path: str = "<string>") -> pddl.core.Domain:
     """Parse PDDL domain text with the :mod:`pddl` package.
 
-    An ``:action`` without ``:precondition`` (which crashes the package) is read as one with an
-    empty precondition, terms typed ``- object`` (which the package rejects) are read with the
-    root type renamed (:func:`_object_as_root`), a negative number ``-6`` (which its grammar
-    lacks; N-SAM writes them) is read as ``(- 6)``, and the package's ``sys.tracebacklimit = 0``
+    An ``:action`` without ``:precondition`` (which crashes the package), or with
+    ``:precondition ()`` (which it reads as a disjunction), is read as one with ``(and)``, terms
+    typed ``- object`` (which the package rejects) are read with the root type renamed
+    (:func:`_object_as_root`), a negative number ``-6`` (which its grammar lacks; N-SAM writes
+    them) is read as ``(- 6)``, requirements that the domain uses without declaring
+    (:func:`_implied_requirements`) are declared, and the package's ``sys.tracebacklimit = 0``
     after a failed parse is undone.
 
     :param path: the file name to put in errors.
     :raises InputError: not a valid PDDL domain (with line and column when the parser gives them).
     """
     text = _NO_PRECONDITION.sub(r"\1 :precondition (and)\2", text)
+    text = _EMPTY_PRECONDITION.sub(":precondition (and)", text)
     text = _object_as_root(_NEGATIVE_NUMBER.sub(r"(- \1)", text))
+    text = _implied_requirements(text)
     from pddl.parser.domain import DomainParser
 
     with restored_tracebacklimit():

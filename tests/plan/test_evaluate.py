@@ -253,6 +253,20 @@ def test_terms_typed_object_are_read() -> None:
     assert report.operators[0].numeric == (Score(tp=1), Score(tp=1))
 
 
+@pytest.mark.parametrize("requirements", ["", "(:requirements :strips)"])
+def test_undeclared_typing_fluents_and_costs_are_declared(requirements: str) -> None:
+    # as in unified-planning's test domains, which its reader and ENHSP accept
+    text = f"""(define (domain t) {requirements} (:types plane)
+      (:functions (fuel ?p - plane) (total-cost))
+      (:action go :parameters (?p - plane)
+        :precondition (>= (fuel ?p) 1)
+        :effect (and (decrease (fuel ?p) 1) (increase (total-cost) 2))))"""
+    domain = parse_pddl_domain(text)
+    names = {str(r) for r in domain.requirements}
+    assert {":typing", ":numeric-fluents", ":action-costs"} <= names
+    assert evaluate(domain, domain).recall == 1.0
+
+
 @settings(max_examples=40, deadline=None)
 @given(
     st.lists(st.integers(-5, 5), min_size=3, max_size=3),
@@ -285,9 +299,10 @@ def test_disjunctions_are_refused_with_the_right_file(tmp_path: Path) -> None:
         evaluate_files(good, nothing)
 
 
-def test_missing_precondition_is_read_as_empty(tmp_path: Path) -> None:
+@pytest.mark.parametrize("precondition", ["", ":precondition ()", ":precondition ( )"])
+def test_missing_precondition_is_read_as_empty(tmp_path: Path, precondition: str) -> None:
     f = tmp_path / "d.pddl"
-    f.write_text(_domain("(:action a :parameters (?x) :effect (p ?x))"))
+    f.write_text(_domain(f"(:action a :parameters (?x) {precondition} :effect (p ?x))"))
     report = evaluate(read_pddl_domain(f), read_pddl_domain(f))
     assert report.operators[0].score("add") == Score(tp=1)
 
