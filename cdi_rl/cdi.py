@@ -340,6 +340,8 @@ class _Loop:
         self.recorded: list[Transition] = []
         self.attempts: dict[Atom, int] = {}
         self.ever_planned = False
+        self.poke_steps = 0
+        """Env steps of the landmark pokes (scripted, like the repair tests)."""
 
     # -- plans and machines -------------------------------------------------------------
 
@@ -422,7 +424,9 @@ class _Loop:
         """Run the pending repair tests that fit in the budget; return whether any ran."""
         if self.tests is None or not self.tests.pending:
             return False
-        tested = self.tests.run(self.config.steps - self.steps - self.tests.total)
+        left = self.config.steps - self.steps - self.tests.total
+        scripted = self.config.steps // 2 - self.poke_steps - self.tests.total
+        tested = self.tests.run(min(left, scripted))  # scripted steps: half the budget at most
         self.imaginary.observe_all(t for t in tested if t.success)
         self.recorded.extend(tested)
         self.log.extend(f"episode {self.episodes}: {line}" for line in self.tests.log)
@@ -846,10 +850,11 @@ def _poke(
         ret = 0.0
         for _ in range(horizon):
             if steps + (loop.tests.total if loop.tests is not None else 0) >= budget // 2:
-                break  # the pokes (and the repair tests they led to) take half at most
+                break  # the pokes and the repair tests take half at most
             action = policy(obs[: len(obs) - env.slots])
             nxt, reward, terminated, truncated, info = env.step(action)
             steps += 1
+            loop.poke_steps = steps
             ret += float(reward)
             info = {**info, "TimeLimit.truncated": truncated and not terminated}
             done = np.array([terminated or truncated])
