@@ -32,8 +32,15 @@ def rooms(name: str) -> tuple[Domain, Problem]:
     return domain, read_problem(ROOT / "problems" / f"rooms-{name}.pddl", domain)
 
 
-def leftover_tmp() -> set[str]:
-    return {p.name for p in Path(tempfile.gettempdir()).glob("cdi-enhsp-*")}
+@pytest.fixture
+def private_tmp(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """A temporary folder of this test's own (others' ENHSP runs use the shared one)."""
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    return tmp_path
+
+
+def leftover_tmp(folder: Path) -> set[str]:
+    return {p.name for p in folder.glob("cdi-enhsp-*")}
 
 
 # -- no engine needed ---------------------------------------------------------------------------
@@ -206,17 +213,16 @@ def test_cache_hit_on_the_same_large_domain_object_takes_under_a_millisecond() -
 @pytest.mark.parametrize(
     "name", ["blocksworld", "ferry", "grippers", "miconic", "rovers", "satellite", "transport"]
 )
-def test_enhsp_solves_fixture_problems_with_valid_plans(name: str) -> None:
+def test_enhsp_solves_fixture_problems_with_valid_plans(name: str, private_tmp: Path) -> None:
     domain = read_domain(FIXTURES / name / "domain.pddl")
     problem = read_problem(FIXTURES / name / "p01.pddl", domain)
-    before = leftover_tmp()
     result = plan(domain, problem)
     assert result.status is PlanStatus.FOUND, result.message
     assert result.steps and len(result.states) == len(result.steps)
     assert simulate(domain, problem, result.steps) == result.states
     assert problem.goal.satisfied(result.states[-1])
     assert result.cost == len(result.steps) and result.engine == "enhsp" and result.time > 0
-    assert leftover_tmp() == before
+    assert leftover_tmp(private_tmp) == set()
 
 
 @pytest.mark.java
@@ -253,12 +259,11 @@ def test_unsolvable_is_a_result() -> None:
 
 
 @pytest.mark.java
-def test_timeout_is_a_result_and_leaves_nothing_behind() -> None:
+def test_timeout_is_a_result_and_leaves_nothing_behind(private_tmp: Path) -> None:
     domain, problem = rooms("open")
-    before = leftover_tmp()
     result = plan(domain, problem, timeout=0.01)
     assert result.status is PlanStatus.TIMEOUT and "0.01" in result.message
-    assert leftover_tmp() == before
+    assert leftover_tmp(private_tmp) == set()
 
 
 @pytest.mark.java
