@@ -181,14 +181,7 @@ def test_negative_preconditions_over_objects_are_sound_on_their_data(seed: int) 
     )
     learner.declare_objects({o: "object" for t in data for o in t.state.objects()})
     learner.add_all(data)
-    ops = learner.domain().operators
-    for t in data:
-        if t.added or t.deleted:
-            assert any(
-                op.applicable(t.state, args) and op.apply(t.state, args) == t.next_state
-                for op in ops
-                for args in _groundings(op, t)
-            ), t
+    assert_reproduces(learner, data)
 
 
 def test_effects_mode_merges_identical_effects_and_keeps_lowest_cost() -> None:
@@ -300,6 +293,11 @@ def test_learned_model_reproduces_its_training_data(seed: int) -> None:
 def test_effects_mode_reproduces_its_training_data(seed: int) -> None:
     data = [Transition(t.state, t.next_state) for t in random_walk(seed)]
     learner = learn(data, mode="effects")
+    assert_reproduces(learner, data)
+
+
+def assert_reproduces(learner: OperatorLearner, data: list[Transition]) -> None:
+    """Every transition that changes something is some learned grounding's exact effect."""
     ops = learner.domain().operators
     for t in data:
         if t.added or t.deleted:
