@@ -401,7 +401,24 @@ def _expressions(
             for j, k in itertools.combinations([j for j in singles if j != i], 2):
                 for sj, sk in itertools.product((1, -1), repeat=2):
                     exprs.append(((i, 1), (j, sj), (k, sk)))
-    return exprs
+    return _distinct(exprs)
+
+
+def _distinct(
+    exprs: Sequence[tuple[tuple[int, int], ...]],
+) -> list[tuple[tuple[int, int], ...]]:
+    """Return the expressions, each up to its sign once (the first occurrence kept).
+
+    ``d + x - y >= m`` and ``y - d - x <= -m`` are one half-space; listed twice, it would count
+    twice among the candidates whose number sets the allowance (:func:`_allowance`).
+    """
+    out: dict[tuple[tuple[int, int], ...], tuple[tuple[int, int], ...]] = {}
+    for coefs in exprs:
+        key = tuple(sorted(coefs))
+        if key[0][1] < 0:
+            key = _negated(key)
+        out.setdefault(key, coefs)
+    return list(out.values())
 
 
 def _bound(cand: _Candidate, exact: _ExactRows) -> Fraction:

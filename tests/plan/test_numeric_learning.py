@@ -11,7 +11,8 @@ from hypothesis import strategies as st
 from cdi_plan.exceptions import InputError
 from cdi_plan.io.transitions import iter_records
 from cdi_plan.learn import LearnerConfig, OperatorLearner
-from cdi_plan.learn.numeric_fit import fit_effect
+from cdi_plan.learn.numeric import _candidates, common_features
+from cdi_plan.learn.numeric_fit import feature_matrix, fit_effect, monomial_columns, monomials
 from cdi_plan.model import Atom, FluentMap, State, Transition, parse_atom, parse_lifted_atom
 from cdi_plan.numeric import Expr, NumericCondition, NumericEffect
 from cdi_plan.pddl_build import domain_to_text
@@ -219,6 +220,30 @@ def test_a_band_guard_is_learned_without_a_spurious_offset(fixtures: Path) -> No
                 state = State(frozenset(), FluentMap(fluents))
                 band = 0 <= x + y - h <= 8 and 0 <= y - x - h <= 8
                 assert scan.applicable(state, ("r", "s0")) is band, (x, y, h)
+
+
+def test_each_candidate_half_space_is_counted_once(fixtures: Path) -> None:
+    """``x - y - h >= m`` and ``y + h - x <= -m`` are one candidate bound, not two.
+
+    Their number ``K`` sets the evidence a constant from the data needs (``ln K`` more), and
+    counting each half-space twice (once from ``x``, once from ``y``) asked too much.
+    """
+    learner = _learn_file(fixtures / "numeric" / "survey" / "walk.jsonl")
+    acc = learner._labelled["scan"]
+    rows = acc.numeric.lifted(frozenset(acc.constants))
+    features = common_features(rows)
+    monos = monomials(features)
+    data = monomial_columns(feature_matrix([pre for pre, _ in rows], features), features, monos)
+    cands = _candidates(monos, lambda f: f.name in ("x", "y"), False, data)
+    half_spaces = set()
+    for cand in cands:
+        coefs = tuple(sorted(cand.coefs))
+        op = cand.op
+        if coefs[0][1] < 0:
+            coefs, op = tuple((j, -c) for j, c in coefs), {">=": "<=", "<=": ">="}[op]
+        half_spaces.add((coefs, op, cand.snapped))
+    assert len(cands) > 10
+    assert len(half_spaces) == len(cands)
 
 
 def test_degenerate_numeric_data_does_not_crash() -> None:
