@@ -21,7 +21,9 @@ established), :func:`discover`
    preconditions hold (``s_f``'s failed operator plus its literal), the world is snapshotted
    there and, at the episode's end, ``o_f``'s own executor is run from it on a copy of the
    world: a success confirms the repair, a failure refutes it (``sigma_im`` keeps only the
-   repairs false there too); the test steps count towards the budget;
+   repairs false there too); the test steps count towards the budget. Once a repair is
+   confirmed, ``β`` becomes its preconditions (``[cdi] delegate_repairs``): the policy learns
+   to bring the world there and ``o_f``'s executor does the rest;
 4. after each episode adds its symbolic transitions to ``T_k`` and ``sigma_im`` (the operator
    learner), applies the θ cost rule to the operators of the current plan from the episode's
    return, and (inside SAC's updates) trains the ICM;
