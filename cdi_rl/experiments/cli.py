@@ -3,14 +3,16 @@
 ::
 
     cdi-experiment experiments/small.toml [--out DIR] [--backend local|ray] [--workers N]
-                   [--address ADDR] [--dry-run]
+                   [--address ADDR] [--dry-run | --report-only]
 
 Runs go to ``DIR/<world>/<novelty>/<method>/s<seed>/`` (default ``DIR``: ``runs/<name>``);
 finished ones are not re-run, interrupted ones resume from their checkpoint. At the end
 ``DIR/results.csv``, ``DIR/summary.md`` and ``DIR/curves.png`` are written from every finished
-run. Exit status: 0 every run finished, 1 some run failed (``DIR/failures.log`` has the
-tracebacks), 2 bad input (the file, a key, a name; a missing optional dependency), 130
-interrupted (run again to resume).
+run; ``--report-only`` writes them from the runs finished so far and runs nothing. Pending runs
+start seed by seed (every world x novelty x method of the first seed, then the next seed), so a
+grid stopped part-way has the same seeds in every cell. Exit status: 0 every run finished, 1
+some run failed (``DIR/failures.log`` has the tracebacks), 2 bad input (the file, a key, a
+name; a missing optional dependency), 130 interrupted (run again to resume).
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import click
 
 from cdi_plan.exceptions import InputError
 from cdi_rl.experiments.backends import BACKENDS, run_specs
-from cdi_rl.experiments.grid import Experiment, load_experiment
+from cdi_rl.experiments.grid import Experiment, RunSpec, load_experiment
 from cdi_rl.experiments.report import write_report
 from cdi_rl.experiments.runs import (
     Outcome,
@@ -33,7 +35,7 @@ from cdi_rl.experiments.runs import (
     run_status,
 )
 
-__all__ = ["main"]
+__all__ = ["main", "pending_runs"]
 
 
 @click.command(context_settings={"help_option_names": ["-h", "--help"]})
@@ -46,6 +48,8 @@ __all__ = ["main"]
               help="Parallel runs (default: the usable cores).")  # fmt: skip
 @click.option("--address", default=None, help="Ray cluster address (default: RAY_ADDRESS).")
 @click.option("--dry-run", is_flag=True, help="List the runs and their state; run nothing.")
+@click.option("--report-only", is_flag=True,
+              help="Write the report of the runs finished so far; run nothing.")  # fmt: skip
 def main(
     experiment: str,
     out: str | None,
@@ -53,6 +57,7 @@ def main(
     workers: int | None,
     address: str | None,
     dry_run: bool,
+    report_only: bool,
 ) -> None:
     """Run the grid of EXPERIMENT (a TOML file) and write results.csv, summary.md, curves.png."""
     try:
@@ -61,7 +66,7 @@ def main(
         if dry_run:
             _list(exp, root)
             return
-        failures = _run(exp, root, backend, workers, address)
+        failures = [] if report_only else _run(exp, root, backend, workers, address)
         results = [r for r in (read_result(s, root) for s in exp.runs) if r is not None]
         paths = write_report(exp, results, root)
     except (InputError, ImportError) as e:
@@ -87,10 +92,16 @@ def _list(exp: Experiment, root: Path) -> None:
                f"{counts['new']} new; budget {exp.budget:,} steps each")  # fmt: skip
 
 
+def pending_runs(exp: Experiment, root: Path) -> list[RunSpec]:
+    """Return the runs not finished under ``root``, seed by seed (grid order within a seed)."""
+    todo = [s for s in exp.runs if run_status(s, root) != "done"]
+    return sorted(todo, key=lambda s: exp.seeds.index(s.seed))  # a stable sort
+
+
 def _run(
     exp: Experiment, root: Path, backend: str, workers: int | None, address: str | None
 ) -> list[RunFailure]:
-    todo = [s for s in exp.runs if run_status(s, root) != "done"]
+    todo = pending_runs(exp, root)
     for s in exp.runs:  # a folder of another grid is refused before anything runs
         check_folder(s, root)
     count = [0]

@@ -6,13 +6,17 @@ one row per evaluation, at least ``step`` and ``success_rate`` (``eval.csv``'s c
 resumes from ``out/checkpoint`` when the folder holds one (the runner removes any other leftover
 of an interrupted run first).
 
-=========  ===========================================================================
-``sac``     SAC on the sparse reward of the failed operator's effects (cdi-train ``sac``)
-``icm``     SAC + ICM curiosity on the same sparse reward (cdi-train ``icm``)
-``prm``     SAC on the imagined plan's reward machine, CRM, dense shaping (cdi-train ``prm``)
-``bimodel`` CDI, the paper's method (ICM + plan reward machine; :func:`_bimodel`)
-``her``     goal-conditioned SAC + hindsight experience replay on the effects (:mod:`.her`)
-=========  ===========================================================================
+==================  =================================================================
+``bimodel``         CDI, the paper's method: ICM + the imagined plans' reward machines
+``prm``             CDI with the imagined plans' machines, no ICM
+``icm``             CDI with ICM curiosity on the sparse effects reward, no plan machine
+``sac``             CDI with plain SAC on the sparse effects reward
+``her``             goal-conditioned SAC + hindsight experience replay on the effects (:mod:`.her`)
+``<preset>-oracle`` ``cdi-train`` of the preset on the oracle's task (:func:`train_method`): no
+                    CDI loop (no imagination, no pokes, no stop at ``eta``); the machine
+                    methods get the oracle's plan (they know the trick), ``sac``/``icm`` only
+                    its ``s_f`` and ``beta``. Issue 8's learning check.
+==================  =================================================================
 
 No torch at import: each method imports its learning code when it runs.
 """
@@ -144,5 +148,8 @@ for _method in (
     Method("sac", "sac", cdi_method, "plain SAC on the sparse effects reward"),
     Method("her", "sac", _her, "goal-conditioned SAC + HER on the effects"),
     Method("prm-oracle", "prm", train_method, "cdi-train prm: the oracle's plan (knows the trick)"),
+    Method("bimodel-oracle", "bimodel", train_method, "cdi-train bimodel: the oracle's plan + ICM"),
+    Method("icm-oracle", "icm", train_method, "cdi-train icm: curiosity, sparse effects reward"),
+    Method("sac-oracle", "sac", train_method, "cdi-train sac: SAC on the sparse effects reward"),
 ):
     register_method(_method)

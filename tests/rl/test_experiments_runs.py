@@ -12,7 +12,7 @@ import pytest
 from click.testing import CliRunner
 
 from cdi_rl.configs import TaskConfig, config_from_dict
-from cdi_rl.experiments.cli import main
+from cdi_rl.experiments.cli import main, pending_runs
 from cdi_rl.experiments.grid import load_experiment
 from cdi_rl.experiments.methods import get_method
 from cdi_rl.experiments.runs import RunResult, execute, run_status
@@ -81,6 +81,37 @@ def test_finished_runs_are_not_run_again(grid: tuple[Path, Path]) -> None:
     assert result.exit_code == 0
     assert "3 of 3 runs already done; running 0" in result.stderr
     assert marker.stat().st_mtime_ns == before
+
+
+def test_report_only_reports_a_partial_grid_and_runs_nothing(
+    grid: tuple[Path, Path], tmp_path: Path
+) -> None:
+    toml, out = grid
+    wider = tmp_path / "wider.toml"  # the same grid with a second seed, not run
+    wider.write_text(TINY.replace("seeds = 1", "seeds = 2"), encoding="utf-8")
+    (out / "summary.md").unlink()
+    result = CliRunner().invoke(main, [str(wider), "--out", str(out), "--report-only"])
+    assert result.exit_code == 0, result.stderr
+    assert "3 of 6 runs finished" in result.stdout and "running" not in result.stderr
+    assert "3 of 6 runs finished" in (out / "summary.md").read_text(encoding="utf-8")
+    assert not (out / "tabletop" / "locked" / "her" / "s1").exists()
+    # the pending runs start seed by seed: every method of seed 1 (seed 0 is done)
+    pending = pending_runs(load_experiment(wider), out)
+    assert [(s.method, s.seed) for s in pending] == [
+        ("bimodel", 1), ("prm-oracle", 1), ("her", 1),
+    ]  # fmt: skip
+    (out / "summary.md").unlink()
+    CliRunner().invoke(main, [str(toml), "--out", str(out), "--report-only"])  # restore
+
+
+def test_pending_runs_go_seed_by_seed(tmp_path: Path) -> None:
+    toml = tmp_path / "exp.toml"
+    toml.write_text(TINY.replace("seeds = 1", "seeds = [4, 2]"), encoding="utf-8")
+    keys = [(s.method, s.seed) for s in pending_runs(load_experiment(toml), tmp_path)]
+    assert keys == [
+        ("bimodel", 4), ("prm-oracle", 4), ("her", 4),
+        ("bimodel", 2), ("prm-oracle", 2), ("her", 2),
+    ]  # fmt: skip
 
 
 def test_a_folder_of_another_grid_is_refused(grid: tuple[Path, Path], tmp_path: Path) -> None:
