@@ -6,7 +6,9 @@
   novelty in bold (lowest mean ``T_adapt``, censored runs counted as the budget; highest mean
   ``SR_post``; ties all bold).
 - ``curves.png``: the evaluation success rate against steps, mean ± 95% interval per method,
-  one panel per novelty (one row of panels per world); needs matplotlib (drawn with Agg).
+  one panel per novelty (one row of panels per world), a step curve where each run counts with
+  its latest evaluation (a run that stopped at convergence keeps its last value); needs
+  matplotlib (drawn with Agg).
 """
 
 from __future__ import annotations
@@ -14,12 +16,14 @@ from __future__ import annotations
 import csv
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from cdi_rl.experiments.grid import Experiment
+from cdi_rl.experiments.methods import Row
 from cdi_rl.experiments.metrics import Interval, MethodSummary, mean_interval, summarise
 from cdi_rl.experiments.runs import RunResult
 
-__all__ = ["RESULT_FIELDS", "plot_curves", "summary_markdown", "write_report",
+__all__ = ["RESULT_FIELDS", "plot_curves", "success_at", "summary_markdown", "write_report",
            "write_results_csv"]  # fmt: skip
 
 RESULT_FIELDS = ("world", "novelty", "method", "seed", "budget", "t_adapt", "adapted",
@@ -144,36 +148,58 @@ def plot_curves(experiment: Experiment, results: Sequence[RunResult], path: Path
         raise ImportError("curves.png needs matplotlib: pip install 'cdi[rl]'") from err
     e = experiment
     rows, cols = len(e.worlds), len(e.novelties)
-    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.6 * rows), squeeze=False)
+    width = max(3.2 * cols, 1.7 * len(e.methods))  # room for the legend's one row
+    fig, axes = plt.subplots(rows, cols, figsize=(width, 2.6 * rows), squeeze=False)
+    handles: dict[str, object] = {}
     for i, world in enumerate(e.worlds):
         for j, novelty in enumerate(e.novelties):
             ax = axes[i][j]
-            for method in e.methods:
+            for k, method in enumerate(e.methods):
                 runs = [r for r in results if r.spec.key[:3] == (world, novelty, method)]
                 if runs:
-                    _curve(ax, runs, method)
+                    handles[method] = _curve(ax, runs, method, f"C{k % 10}", e.budget)
             ax.set_title(f"{novelty}" if rows == 1 else f"{world}: {novelty}", fontsize=9)
             ax.set_ylim(-0.05, 1.05)
             ax.axhline(e.threshold, color="grey", lw=0.5, ls=":")
             ax.set_xlabel("steps", fontsize=8)
             ax.tick_params(labelsize=7)
         axes[i][0].set_ylabel("success rate", fontsize=8)
-    handles, labels = axes[0][0].get_legend_handles_labels()
     if handles:
-        fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8)
+        labels = [m for m in e.methods if m in handles]
+        lines: list[Any] = [handles[m] for m in labels]
+        fig.legend(lines, labels, loc="lower center", ncol=len(labels),
+                   fontsize=8)  # fmt: skip
     fig.tight_layout(rect=(0, 0.08, 1, 1))
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
 
-def _curve(ax: object, runs: Sequence[RunResult], method: str) -> None:
-    steps = sorted({int(row["step"]) for r in runs for row in r.rows})
+def _curve(ax: object, runs: Sequence[RunResult], method: str, color: str, budget: int) -> object:
+    """Draw one method's mean and 95% interval over its runs; return the line (for the legend).
+
+    Runs are evaluated at different steps (the CDI methods' first evaluation follows the pokes)
+    and the CDI methods stop at ``eta``: at every step where some run was evaluated, each run
+    counts with its latest evaluation so far (0 before its first), the last one carried to the
+    budget.
+    """
+    steps = sorted({int(row["step"]) for r in runs for row in r.rows} | {budget})
     means, lows, highs = [], [], []
     for step in steps:
-        values = [row["success_rate"] for r in runs for row in r.rows if int(row["step"]) == step]
-        i = mean_interval(values)
+        i = mean_interval([success_at(r.rows, step) for r in runs])
         means.append(i.mean)
         lows.append(i.mean if i.low is None else max(i.low, 0.0))
         highs.append(i.mean if i.high is None else min(i.high, 1.0))
-    (line,) = ax.plot(steps, means, label=method, lw=1.2)  # type: ignore[attr-defined]
-    ax.fill_between(steps, lows, highs, color=line.get_color(), alpha=0.2)  # type: ignore[attr-defined]
+    plot = ax.step  # type: ignore[attr-defined]
+    (line,) = plot(steps, means, where="post", label=method, lw=1.2, color=color)
+    ax.fill_between(steps, lows, highs, step="post", color=color, alpha=0.2)  # type: ignore[attr-defined]
+    return line
+
+
+def success_at(rows: Sequence[Row], step: int) -> float:
+    """Return the success rate of the latest evaluation at or before ``step`` (0 before any)."""
+    value = 0.0
+    for row in rows:
+        if int(row["step"]) > step:
+            break
+        value = float(row["success_rate"])
+    return value

@@ -15,7 +15,7 @@ from cdi_rl.experiments.metrics import (
     t_adapt,
     t_critical,
 )
-from cdi_rl.experiments.report import summary_markdown
+from cdi_rl.experiments.report import success_at, summary_markdown
 from cdi_rl.experiments.runs import RunResult
 
 CURVE = [
@@ -97,3 +97,11 @@ def test_summary_table_bolds_the_best_and_marks_censoring() -> None:
     assert "| bimodel | **0.95 ± 0.64** | - |" in text
     one = summary_markdown(exp, results[2:3])
     assert "| sac | **≥ 1,000** | - |" in one and "**0.00 ± n/a**" in one
+
+
+def test_a_curve_counts_each_run_with_its_latest_evaluation() -> None:
+    # a CDI run: first evaluation after the pokes (254), stopped at convergence (4,254)
+    rows = [{"step": 254, "success_rate": 0.0}, {"step": 2254, "success_rate": 0.5},
+            {"step": 4254, "success_rate": 1.0}]  # fmt: skip
+    got = [success_at(rows, s) for s in (0, 253, 254, 2000, 2254, 4253, 4254, 40000)]
+    assert got == [0.0, 0.0, 0.0, 0.0, 0.5, 0.5, 1.0, 1.0]
