@@ -144,6 +144,7 @@ def plot_curves(experiment: Experiment, results: Sequence[RunResult], path: Path
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
+        from matplotlib.ticker import FuncFormatter, MaxNLocator
     except ImportError as err:
         raise ImportError("curves.png needs matplotlib: pip install 'cdi[rl]'") from err
     e = experiment
@@ -162,6 +163,8 @@ def plot_curves(experiment: Experiment, results: Sequence[RunResult], path: Path
             ax.set_ylim(-0.05, 1.05)
             ax.axhline(e.threshold, color="grey", lw=0.5, ls=":")
             ax.set_xlabel("steps", fontsize=8)
+            ax.xaxis.set_major_locator(MaxNLocator(5))
+            ax.xaxis.set_major_formatter(FuncFormatter(_thousands))
             ax.tick_params(labelsize=7)
         axes[i][0].set_ylabel("success rate", fontsize=8)
     if handles:
@@ -193,6 +196,11 @@ def _curve(ax: object, runs: Sequence[RunResult], method: str, color: str, budge
     (line,) = plot(steps, means, where="post", label=method, lw=1.2, color=color)
     ax.fill_between(steps, lows, highs, step="post", color=color, alpha=0.2)  # type: ignore[attr-defined]
     return line
+
+
+def _thousands(x: float, _pos: object) -> str:
+    """Format a step count as ``20k`` (``0`` and steps under 1,000 as they are)."""
+    return f"{x / 1000:g}k" if abs(x) >= 1000 else f"{x:g}"
 
 
 def success_at(rows: Sequence[Row], step: int) -> float:
