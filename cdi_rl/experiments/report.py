@@ -151,7 +151,7 @@ def plot_curves(experiment: Experiment, results: Sequence[RunResult], path: Path
     rows, cols = len(e.worlds), len(e.novelties)
     width = max(3.2 * cols, 1.7 * len(e.methods))  # room for the legend's one row
     fig, axes = plt.subplots(rows, cols, figsize=(width, 2.6 * rows), squeeze=False)
-    handles: dict[str, object] = {}
+    handles: dict[str, Any] = {}
     for i, world in enumerate(e.worlds):
         for j, novelty in enumerate(e.novelties):
             ax = axes[i][j]
@@ -169,15 +169,14 @@ def plot_curves(experiment: Experiment, results: Sequence[RunResult], path: Path
         axes[i][0].set_ylabel("success rate", fontsize=8)
     if handles:
         labels = [m for m in e.methods if m in handles]
-        lines: list[Any] = [handles[m] for m in labels]
-        fig.legend(lines, labels, loc="lower center", ncol=len(labels),
-                   fontsize=8)  # fmt: skip
+        lines = [handles[m] for m in labels]
+        fig.legend(lines, labels, loc="lower center", ncol=len(labels), fontsize=8)
     fig.tight_layout(rect=(0, 0.08, 1, 1))
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
 
-def _curve(ax: object, runs: Sequence[RunResult], method: str, color: str, budget: int) -> object:
+def _curve(ax: Any, runs: Sequence[RunResult], method: str, color: str, budget: int) -> Any:
     """Draw one method's mean and 95% interval over its runs; return the line (for the legend).
 
     Runs are evaluated at different steps (the CDI methods' first evaluation follows the pokes)
@@ -192,9 +191,8 @@ def _curve(ax: object, runs: Sequence[RunResult], method: str, color: str, budge
         means.append(i.mean)
         lows.append(i.mean if i.low is None else max(i.low, 0.0))
         highs.append(i.mean if i.high is None else min(i.high, 1.0))
-    plot = ax.step  # type: ignore[attr-defined]
-    (line,) = plot(steps, means, where="post", label=method, lw=1.2, color=color)
-    ax.fill_between(steps, lows, highs, step="post", color=color, alpha=0.2)  # type: ignore[attr-defined]
+    (line,) = ax.step(steps, means, where="post", label=method, lw=1.2, color=color)
+    ax.fill_between(steps, lows, highs, step="post", color=color, alpha=0.2)
     return line
 
 
