@@ -128,13 +128,14 @@ class ImaginaryDomain:
         self._stable: dict[tuple[object, ...], list[tuple[Operator, str]]] = {}
         self._used_names = {op.name for op in known.operators}
         self._domain: Domain | None = None
+        self._repairs: tuple[tuple[Hypothesis, Operator], ...] | None = None
         self.version = 0
         """Incremented at every change of ``sigma_im``."""
 
     # -- input ------------------------------------------------------------------------------
 
     def _changed(self) -> None:
-        self._domain = None
+        self._domain = self._repairs = None
         self.version += 1
 
     def fail(self, action: Atom, state: State | None = None) -> None:
@@ -259,7 +260,9 @@ class ImaginaryDomain:
 
     def hypothesis_operators(self) -> tuple[tuple[Hypothesis, Operator], ...]:
         """Return the repairs with their (parameterless) operators, unscaled."""
-        return tuple(self._hypotheses(self._constrained_known()))
+        if self._repairs is None:
+            self._repairs = tuple(self._hypotheses(self._constrained_known()))
+        return self._repairs
 
     def domain(self) -> Domain:
         """Return the current ``sigma_im``."""
@@ -370,7 +373,7 @@ class ImaginaryDomain:
             operators = list(prune(operators, keep_first=len(known.operators)))
         constants = dict(_merge_pairs(known.constants, learned_domain.constants))
         self._origins = {}
-        for hyp, op in self._hypotheses(known):
+        for hyp, op in self.hypothesis_operators():
             if any(o.name == op.name for o in operators):
                 continue
             operators.append(self._scaled(op))

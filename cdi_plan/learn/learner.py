@@ -85,11 +85,13 @@ class OperatorLearner:
         self.transitions = 0
         self.failed = 0
         self.unchanged = 0
+        self._domain: Domain | None = None  # domain() until the next input
 
     # -- input ------------------------------------------------------------------------------
 
     def declare_objects(self, objects: Mapping[str, str]) -> None:
         """Record object types (``{"can": "object", "table": "location"}``)."""
+        self._domain = None
         self.vocabulary.declare_objects(objects)
         if self.config.precondition_objects and not set(objects) <= self._precondition_objects:
             self._precondition_objects.update(objects)
@@ -106,6 +108,7 @@ class OperatorLearner:
 
         :raises InputError: it conflicts with earlier data or lacks what the mode needs.
         """
+        self._domain = None
         self._observe_states(t)
         self.transitions += 1
         if not t.success:
@@ -204,7 +207,12 @@ class OperatorLearner:
     # -- output -----------------------------------------------------------------------------
 
     def domain(self) -> Domain:
-        """Return the domain learned so far."""
+        """Return the domain learned so far (computed once per change of the data)."""
+        if self._domain is None:
+            self._domain = self._learn()
+        return self._domain
+
+    def _learn(self) -> Domain:
         ops = self._operators()
         domain = Domain(
             self.config.domain_name,
@@ -237,7 +245,8 @@ class OperatorLearner:
         effects = sorted(self._effects.items(), key=lambda kv: _effect_sort_key(kv[0]))
         for name, (_, acc) in zip(effect_names([e for e, _ in effects]), effects, strict=True):
             named.append((name, acc))
-        ops = [(self._operator(name, acc), acc) for name, acc in named]
+        signatures = {s.name: s.types for s in self.vocabulary.predicates()}
+        ops = [(self._operator(name, acc, signatures), acc) for name, acc in named]
         grounded = {id(acc): action for action, acc in self._grounded.items()}
         return [
             (self._with_failure_negatives(op, grounded[id(acc)], acc), acc)
@@ -261,13 +270,19 @@ class OperatorLearner:
         negatives = frozenset(failed - succeeded)
         return replace(op, negative_precondition=op.negative_precondition | negatives)
 
-    def _operator(self, name: str, acc: Accumulator) -> Operator:
+    def _operator(
+        self, name: str, acc: Accumulator, signatures: Mapping[str, tuple[str, ...]]
+    ) -> Operator:
         types = [self.vocabulary.join(objs) for objs in acc.param_objects]
         rename = readable_variables(types)
         params = tuple((rename[f"?{i}"], t) for i, t in enumerate(types))
         pre = {_rename(a, rename) for a in acc.precondition()}
         add, delete = acc.effects()
-        neg = {_rename(a, rename) for a in acc.negative_precondition() if self._typed(a, types)}
+        neg = {
+            _rename(a, rename)
+            for a in acc.negative_precondition()
+            if self._typed(a, types, signatures)
+        }
         numeric = self._numeric(acc)
         return Operator(
             name,
@@ -298,9 +313,11 @@ class OperatorLearner:
         self._numeric_cache[id(acc)] = (key, model)
         return model
 
-    def _typed(self, atom: Atom, param_types: list[str]) -> bool:
-        """Return whether a lifted atom respects the predicate's argument types."""
-        sig = {s.name: s.types for s in self.vocabulary.predicates()}.get(atom.name)
+    def _typed(
+        self, atom: Atom, param_types: list[str], signatures: Mapping[str, tuple[str, ...]]
+    ) -> bool:
+        """Return whether a lifted atom respects its predicate's argument types."""
+        sig = signatures.get(atom.name)
         if sig is None:
             return False
         for term, expected in zip(atom.args, sig, strict=True):
