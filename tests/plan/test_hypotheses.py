@@ -152,3 +152,40 @@ def test_a_failure_in_another_state_refutes_the_repairs_that_held_there(known: o
     version = im.version
     im.fail(FAILED, lowered)  # the same evidence again changes nothing
     assert im.version == version
+
+
+def test_repairs_follow_every_input_as_if_computed_afresh(known: object) -> None:
+    elsewhere = facts("at_gripper(gripper,pick_bin)", "grasped(can)", "near(gripper,can)",
+                      "locked(door)")  # fmt: skip
+    inputs: list[tuple[str, object]] = [
+        ("fail", S_F),
+        ("observe", Transition(S_F, S_F)),  # nothing changed
+        ("observe", Transition(S_F, UNLOCKED, cost=12)),
+        ("observe", Transition(S_F, UNLOCKED, cost=9)),  # the same effect again
+        ("fail", elsewhere),  # o_f failed elsewhere too: a refutation
+        ("scale", 1.05),
+        ("observe", Transition(UNLOCKED, AT_DROP, cost=30)),  # then it worked
+    ]
+    im = ImaginaryDomain(known, object_types=TYPES)  # type: ignore[arg-type]
+    counts = []
+    for i, (kind, arg) in enumerate(inputs):
+        if kind == "fail":
+            im.fail(FAILED, arg)  # type: ignore[arg-type]
+        elif kind == "observe":
+            im.observe(arg)  # type: ignore[arg-type]
+        else:
+            im.scale(["reach_drop"], arg)  # type: ignore[arg-type]
+        fresh = ImaginaryDomain(known, object_types=TYPES)  # type: ignore[arg-type]
+        for kind2, arg2 in inputs[: i + 1]:
+            if kind2 == "fail":
+                fresh.fail(FAILED, arg2)  # type: ignore[arg-type]
+            elif kind2 == "observe":
+                fresh.observe(arg2)  # type: ignore[arg-type]
+            else:
+                fresh.scale(["reach_drop"], arg2)  # type: ignore[arg-type]
+        assert im.hypothesis_operators() == fresh.hypothesis_operators(), kind
+        assert im.domain() == fresh.domain(), kind
+        hyps = im.hypotheses()
+        counts.append((len(hyps), sum(h.confirmed for h in hyps)))
+    # (repairs offered, confirmed): the unlocking offers one, reach_drop working confirms it
+    assert counts == [(0, 0), (0, 0), (1, 0), (1, 0), (1, 0), (1, 0), (1, 1)]

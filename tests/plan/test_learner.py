@@ -342,3 +342,26 @@ def test_grounded_operator_gets_the_atoms_that_held_only_where_it_failed() -> No
     assert grounded.negative_precondition == {A("(locked door)")}
     assert grounded.precondition == {A("(at pick)")}
     assert domain.operator("reach").excluded == {("drop",)}
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 10_000), st.sampled_from(["labelled", "effects"]))
+def test_the_domain_asked_after_every_input_is_the_one_learned_from_scratch(
+    seed: int, mode: str
+) -> None:
+    data = random_walk(seed, steps=25)
+    if mode == "effects":
+        data = [Transition(t.state, t.next_state, cost=t.cost) for t in data]
+    objects = sorted({o for t in data for o in t.state.objects()})
+    config = LearnerConfig(mode=mode, negative_preconditions=True, precondition_objects=True)
+    learner = OperatorLearner(config)
+    for i, t in enumerate(data, 1):
+        learner.add(t)
+        if i == 10:
+            learner.declare_objects({o: "thing" for o in objects[::2]})
+        fresh = OperatorLearner(config)  # the same inputs in the same order, asked once
+        fresh.add_all(data[: min(i, 10)])
+        if i >= 10:
+            fresh.declare_objects({o: "thing" for o in objects[::2]})
+            fresh.add_all(data[10:i])
+        assert learner.domain() == fresh.domain()
