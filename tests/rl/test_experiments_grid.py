@@ -111,10 +111,15 @@ def test_dry_run_lists_the_runs(tmp_path: Path) -> None:
     assert not (tmp_path / "o").exists()
 
 
-@pytest.mark.parametrize("name", ["paper.toml", "small.toml"])
+@pytest.mark.parametrize("name", ["paper.toml", "small.toml", "hard.toml"])
 def test_the_shipped_experiments_load(name: str) -> None:
     exp = load_experiment(ROOT / "experiments" / name)
     assert exp.methods == ("bimodel", "prm", "icm", "sac", "her")
+    if name == "hard.toml":  # the small grid's hard novelties with a larger budget
+        assert exp.novelties == ("hole", "locked", "lightoff")
+        assert (len(exp.seeds), exp.budget, exp.eval_every) == (3, 100_000, 2000)
+        assert len(exp.runs) == 45
+        return
     assert exp.novelties == ("hole", "elevated", "obstacle", "locked", "lightoff")
     if name == "paper.toml":
         assert (len(exp.seeds), exp.budget, exp.eval_every, exp.n_eval) == (10, 500_000, 20_000,
