@@ -1,9 +1,11 @@
 """The paper's metrics: ``T_adapt``, ``SR_post``, and their mean with a 95% interval over seeds.
 
 - ``T_adapt``: the step of the first evaluation whose success rate reaches the threshold
-  (0.8); a run that never reaches it is *censored* at its budget (``None`` here, reported as
-  "≥ budget").
-- ``SR_post``: the success rate of the last evaluation (at the end of the budget).
+  (0.8); a run that never reaches it within its budget is *censored* at the budget (``None``
+  here, reported as "≥ budget").
+- ``SR_post``: the success rate of the last evaluation within the budget.
+- An evaluation after the budget counts for neither (a CDI run stops at the first episode end
+  past its budget and is evaluated there, up to one episode late).
 - Over seeds: the mean and Student's t 95% interval ``mean ± t(0.975, n-1)·s/√n`` (``s`` the
   sample standard deviation); with one seed the interval is undefined (reported "n/a"). For
   ``T_adapt`` a censored run counts as its budget, so the mean is a lower bound when any run is
@@ -30,17 +32,28 @@ _T975 = (
 _Z975 = 1.959963984540054
 
 
-def t_adapt(rows: Iterable[Mapping[str, float]], threshold: float = 0.8) -> int | None:
-    """Return the step of the first evaluation with ``success_rate >= threshold``, or ``None``."""
+def t_adapt(
+    rows: Iterable[Mapping[str, float]], threshold: float = 0.8, budget: int | None = None
+) -> int | None:
+    """Return the step of the first evaluation with ``success_rate >= threshold``, or ``None``.
+
+    :param budget: evaluations after this step are not counted (``None``: all are).
+    """
     for row in sorted(rows, key=lambda r: r["step"]):
+        if budget is not None and row["step"] > budget:
+            break
         if row["success_rate"] >= threshold - 1e-12:
             return int(row["step"])
     return None
 
 
-def sr_post(rows: Iterable[Mapping[str, float]]) -> float:
-    """Return the success rate of the last evaluation (0 when there is none)."""
-    last = max(rows, key=lambda r: r["step"], default=None)
+def sr_post(rows: Iterable[Mapping[str, float]], budget: int | None = None) -> float:
+    """Return the success rate of the last evaluation (0 when there is none).
+
+    :param budget: evaluations after this step are not counted (``None``: all are).
+    """
+    within = [r for r in rows if budget is None or r["step"] <= budget]
+    last = max(within, key=lambda r: r["step"], default=None)
     return float(last["success_rate"]) if last is not None else 0.0
 
 

@@ -96,8 +96,9 @@ def summary_markdown(experiment: Experiment, results: Sequence[RunResult]) -> st
         f"every {e.eval_every:,} steps with {e.n_eval} deterministic episode(s); seeds "
         f"{', '.join(map(str, e.seeds))}. Cells: mean over seeds ± half-width of the 95% "
         f"t-interval (n/a with one seed); best per novelty in bold. `T_adapt`: steps until the "
-        f"evaluation success rate first reaches {e.threshold:g}; a run that never does counts "
-        "as the budget, and a mean with such runs is a lower bound (≥).",
+        f"evaluation success rate first reaches {e.threshold:g}; a run that never does within "
+        "the budget counts as the budget, and a mean with such runs is a lower bound (≥). "
+        "`SR_post`: the last evaluation within the budget.",
     ]
     for world in e.worlds:
         table = _summaries(e, results, world)
@@ -182,9 +183,10 @@ def _curve(ax: Any, runs: Sequence[RunResult], method: str, color: str, budget: 
     Runs are evaluated at different steps (the CDI methods' first evaluation follows the pokes)
     and the CDI methods stop at ``eta``: at every step where some run was evaluated, each run
     counts with its latest evaluation so far (0 before its first), the last one carried to the
-    budget.
+    budget. Evaluations after the budget are not drawn (the metrics do not count them either).
     """
-    steps = sorted({int(row["step"]) for r in runs for row in r.rows} | {budget})
+    steps = sorted({int(row["step"]) for r in runs for row in r.rows if row["step"] <= budget})
+    steps = sorted({*steps, budget})
     means, lows, highs = [], [], []
     for step in steps:
         i = mean_interval([success_at(r.rows, step) for r in runs])

@@ -49,8 +49,9 @@ class RunResult:
 
     :ivar spec: the run.
     :ivar rows: its evaluations, in step order.
-    :ivar t_adapt: the first step with success ``>= spec.threshold``, ``None`` if censored.
-    :ivar sr_post: the last evaluation's success rate.
+    :ivar t_adapt: the first step with success ``>= spec.threshold``, ``None`` if censored
+        (none within ``spec.budget``).
+    :ivar sr_post: the last evaluation's success rate (within ``spec.budget``).
     :ivar steps: the last evaluation's step.
     :ivar wall_s: seconds the run's last sitting took.
     :ivar out: the run folder.
@@ -115,10 +116,7 @@ def _execute(spec: RunSpec, root: Path, method: Method) -> RunResult:
     t0 = time.perf_counter()
     rows = sorted(method.run(spec, out), key=lambda r: r["step"])
     wall = time.perf_counter() - t0
-    result = RunResult(
-        spec, tuple(rows), t_adapt(rows, spec.threshold), sr_post(rows),
-        int(rows[-1]["step"]) if rows else 0, wall, out,
-    )  # fmt: skip
+    result = _result(spec, rows, int(rows[-1]["step"]) if rows else 0, wall, out)
     write_result(result)
     return result
 
@@ -193,7 +191,12 @@ def read_result(spec: RunSpec, root: str | Path) -> RunResult | None:
             f"holds another run ({'/'.join(map(str, key))}, budget {budget}); "
             "remove the folder or choose another --out", path=str(path),
         )  # fmt: skip
+    return _result(spec, rows, int(data["steps"]), float(data["wall_s"]), out)
+
+
+def _result(spec: RunSpec, rows: list[Row], steps: int, wall_s: float, out: Path) -> RunResult:
+    """Return the result of ``rows``, its metrics computed over the evaluations in the budget."""
     return RunResult(
-        spec, tuple(rows), t_adapt(rows, spec.threshold), sr_post(rows), int(data["steps"]),
-        float(data["wall_s"]), out,
+        spec, tuple(rows), t_adapt(rows, spec.threshold, spec.budget), sr_post(rows, spec.budget),
+        steps, wall_s, out,
     )  # fmt: skip

@@ -32,6 +32,11 @@ def test_t_adapt_is_the_first_step_reaching_the_threshold_in_step_order() -> Non
     assert t_adapt(CURVE, threshold=0.9) == 10000
     assert t_adapt([{"step": 2000, "success_rate": 0.75}]) is None  # censored
     assert t_adapt([]) is None
+    # a CDI run ends at the first episode end past its budget and is evaluated there
+    late = [{"step": 38000, "success_rate": 0.0}, {"step": 40015, "success_rate": 1.0}]
+    assert t_adapt(late, budget=40000) is None
+    assert t_adapt(late, budget=40015) == 40015 and t_adapt(late) == 40015
+    assert sr_post(late, budget=40000) == 0.0 and sr_post(late) == 1.0
 
 
 def test_sr_post_is_the_last_evaluation() -> None:
@@ -105,3 +110,26 @@ def test_a_curve_counts_each_run_with_its_latest_evaluation() -> None:
             {"step": 4254, "success_rate": 1.0}]  # fmt: skip
     got = [success_at(rows, s) for s in (0, 253, 254, 2000, 2254, 4253, 4254, 40000)]
     assert got == [0.0, 0.0, 0.0, 0.0, 0.5, 0.5, 1.0, 1.0]
+
+
+def test_a_curve_stops_at_the_budget() -> None:
+    from cdi_rl.experiments.report import _curve
+
+    exp = experiment_from_dict({
+        "worlds": ["tabletop"], "novelties": ["locked"], "methods": ["bimodel"], "seeds": 1,
+        "budget": 4000, "eval_every": 2000,
+    })  # fmt: skip
+    rows = ({"step": 2254, "success_rate": 0.0}, {"step": 4015, "success_rate": 1.0})
+    run = RunResult(exp.runs[0], rows, None, 0.0, 4015, 1.0, Path("x"))
+
+    class Axes:  # records what _curve draws
+        def step(self, xs: list[int], ys: list[float], **_: object) -> tuple[object]:
+            self.xs, self.ys = xs, ys
+            return (object(),)
+
+        def fill_between(self, *_: object, **__: object) -> None:
+            pass
+
+    ax = Axes()
+    _curve(ax, [run], "bimodel", "C0", exp.budget)
+    assert (ax.xs, ax.ys) == ([2254, 4000], [0.0, 0.0])  # the evaluation at 4,015 is past it
