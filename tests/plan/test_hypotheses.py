@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -157,34 +158,24 @@ def test_a_failure_in_another_state_refutes_the_repairs_that_held_there(known: o
 def test_repairs_follow_every_input_as_if_computed_afresh(known: object) -> None:
     elsewhere = facts("at_gripper(gripper,pick_bin)", "grasped(can)", "near(gripper,can)",
                       "locked(door)")  # fmt: skip
-    inputs: list[tuple[str, object]] = [
-        ("fail", S_F),
-        ("observe", Transition(S_F, S_F)),  # nothing changed
-        ("observe", Transition(S_F, UNLOCKED, cost=12)),
-        ("observe", Transition(S_F, UNLOCKED, cost=9)),  # the same effect again
-        ("fail", elsewhere),  # o_f failed elsewhere too: a refutation
-        ("scale", 1.05),
-        ("observe", Transition(UNLOCKED, AT_DROP, cost=30)),  # then it worked
+    inputs: list[Callable[[ImaginaryDomain], None]] = [
+        lambda d: d.fail(FAILED, S_F),
+        lambda d: d.observe(Transition(S_F, S_F)),  # nothing changed
+        lambda d: d.observe(Transition(S_F, UNLOCKED, cost=12)),
+        lambda d: d.observe(Transition(S_F, UNLOCKED, cost=9)),  # the same effect again
+        lambda d: d.fail(FAILED, elsewhere),  # o_f failed elsewhere too
+        lambda d: d.scale(["reach_drop"], 1.05),
+        lambda d: d.observe(Transition(UNLOCKED, AT_DROP, cost=30)),  # then it worked
     ]
     im = ImaginaryDomain(known, object_types=TYPES)  # type: ignore[arg-type]
     counts = []
-    for i, (kind, arg) in enumerate(inputs):
-        if kind == "fail":
-            im.fail(FAILED, arg)  # type: ignore[arg-type]
-        elif kind == "observe":
-            im.observe(arg)  # type: ignore[arg-type]
-        else:
-            im.scale(["reach_drop"], arg)  # type: ignore[arg-type]
+    for i, step in enumerate(inputs):
+        step(im)
         fresh = ImaginaryDomain(known, object_types=TYPES)  # type: ignore[arg-type]
-        for kind2, arg2 in inputs[: i + 1]:
-            if kind2 == "fail":
-                fresh.fail(FAILED, arg2)  # type: ignore[arg-type]
-            elif kind2 == "observe":
-                fresh.observe(arg2)  # type: ignore[arg-type]
-            else:
-                fresh.scale(["reach_drop"], arg2)  # type: ignore[arg-type]
-        assert im.hypothesis_operators() == fresh.hypothesis_operators(), kind
-        assert im.domain() == fresh.domain(), kind
+        for earlier in inputs[: i + 1]:
+            earlier(fresh)
+        assert im.hypothesis_operators() == fresh.hypothesis_operators(), i
+        assert im.domain() == fresh.domain(), i
         hyps = im.hypotheses()
         counts.append((len(hyps), sum(h.confirmed for h in hyps)))
     # (repairs offered, confirmed): the unlocking offers one, reach_drop working confirms it
