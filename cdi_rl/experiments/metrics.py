@@ -21,7 +21,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 __all__ = ["Interval", "MethodSummary", "mean_interval", "sr_post", "summarise", "t_adapt",
-           "t_critical"]  # fmt: skip
+           "t_critical", "within_budget"]  # fmt: skip
 
 _T975 = (
     12.7062, 4.3027, 3.1824, 2.7764, 2.5706, 2.4469, 2.3646, 2.3060, 2.2622, 2.2281,
@@ -32,29 +32,33 @@ _T975 = (
 _Z975 = 1.959963984540054
 
 
-def t_adapt(
-    rows: Iterable[Mapping[str, float]], threshold: float = 0.8, budget: int | None = None
-) -> int | None:
+Rows = Iterable[Mapping[str, float]]
+
+
+def within_budget(rows: Rows, budget: int | None) -> list[Mapping[str, float]]:
+    """Return the evaluations at or before ``budget`` in step order (all of them for ``None``)."""
+    kept = (r for r in rows if budget is None or r["step"] <= budget)
+    return sorted(kept, key=lambda r: r["step"])
+
+
+def t_adapt(rows: Rows, threshold: float = 0.8, budget: int | None = None) -> int | None:
     """Return the step of the first evaluation with ``success_rate >= threshold``, or ``None``.
 
     :param budget: evaluations after this step are not counted (``None``: all are).
     """
-    for row in sorted(rows, key=lambda r: r["step"]):
-        if budget is not None and row["step"] > budget:
-            break
+    for row in within_budget(rows, budget):
         if row["success_rate"] >= threshold - 1e-12:
             return int(row["step"])
     return None
 
 
-def sr_post(rows: Iterable[Mapping[str, float]], budget: int | None = None) -> float:
+def sr_post(rows: Rows, budget: int | None = None) -> float:
     """Return the success rate of the last evaluation (0 when there is none).
 
     :param budget: evaluations after this step are not counted (``None``: all are).
     """
-    within = [r for r in rows if budget is None or r["step"] <= budget]
-    last = max(within, key=lambda r: r["step"], default=None)
-    return float(last["success_rate"]) if last is not None else 0.0
+    within = within_budget(rows, budget)
+    return float(within[-1]["success_rate"]) if within else 0.0
 
 
 def t_critical(df: int) -> float:

@@ -20,7 +20,13 @@ from typing import Any
 
 from cdi_rl.experiments.grid import Experiment
 from cdi_rl.experiments.methods import Row
-from cdi_rl.experiments.metrics import Interval, MethodSummary, mean_interval, summarise
+from cdi_rl.experiments.metrics import (
+    Interval,
+    MethodSummary,
+    mean_interval,
+    summarise,
+    within_budget,
+)
 from cdi_rl.experiments.runs import RunResult
 
 __all__ = ["RESULT_FIELDS", "plot_curves", "success_at", "summary_markdown", "write_report",
@@ -185,8 +191,8 @@ def _curve(ax: Any, runs: Sequence[RunResult], method: str, color: str, budget: 
     counts with its latest evaluation so far (0 before its first), the last one carried to the
     budget. Evaluations after the budget are not drawn (the metrics do not count them either).
     """
-    steps = sorted({int(row["step"]) for r in runs for row in r.rows if row["step"] <= budget})
-    steps = sorted({*steps, budget})
+    steps = sorted({int(row["step"]) for r in runs for row in within_budget(r.rows, budget)}
+                   | {budget})  # fmt: skip
     means, lows, highs = [], [], []
     for step in steps:
         i = mean_interval([success_at(r.rows, step) for r in runs])
