@@ -81,17 +81,14 @@ class _Parser:
                     raise InputError(f"{key!r}: a list state holds atom strings, not {item!r}")
                 facts.append(_atom(item, key))
         elif isinstance(value, dict):
-            fast = self._known(value)
-            if fast is not None:
-                return self._interned(*fast)
-            facts = []
+            known = _ATOMS.get  # atoms read before: one look-up each (this loop is hot)
             for text, v in value.items():
-                atom = _atom(text, key)
+                atom = known(text) or _atom(text, key)
                 if v is True:
                     facts.append(atom)
                 elif v is False or v is None:
                     continue
-                elif isinstance(v, int | Fraction):
+                elif type(v) is int or type(v) is Fraction or isinstance(v, int | Fraction):
                     fluents[atom] = v
                 else:
                     raise InputError(
@@ -101,23 +98,6 @@ class _Parser:
         else:
             raise InputError(f"{key!r} must be an object mapping atoms to values, or a list")
         return self._interned(frozenset(facts), FluentMap(fluents) if fluents else EMPTY_FLUENTS)
-
-    @staticmethod
-    def _known(value: dict[str, object]) -> tuple[frozenset[Atom], FluentMap] | None:
-        """Read a state of atoms seen before with plain values (the fast path), else ``None``."""
-        facts: list[Atom] = []
-        fluents: dict[Atom, Number] = {}
-        for text, v in value.items():
-            atom = _ATOMS.get(text)
-            if atom is None:
-                return None
-            if v is True:
-                facts.append(atom)
-            elif type(v) is int or type(v) is Fraction:
-                fluents[atom] = v
-            elif v is not False and v is not None:
-                return None  # the slow path says what is wrong
-        return frozenset(facts), FluentMap(fluents) if fluents else EMPTY_FLUENTS
 
     def _interned(self, facts: frozenset[Atom], fluents: FluentMap) -> State:
         cache_key = (facts, fluents)
