@@ -21,9 +21,12 @@ from __future__ import annotations
 import itertools
 from dataclasses import dataclass, field
 
+from cdi_plan.domain import OBJECT
 from cdi_plan.learn.codec import AtomIndex
+from cdi_plan.learn.context import Context
 from cdi_plan.learn.lifting import Lifter, variable
 from cdi_plan.learn.numeric import NumericRows
+from cdi_plan.learn.shared import SharedPreconditions
 from cdi_plan.model import Atom, FluentMap, Number, State
 
 __all__ = ["Accumulator", "Observation"]
@@ -66,6 +69,12 @@ class Accumulator:
         (shared with the learner): ``(not (locked door))`` for a move only ever seen with the
         door unlocked. An object that some observation bound to a parameter is not used this
         way (the parameter stands for it).
+    :ivar shared: preconditions over objects every problem shares (:mod:`~.shared`), or
+        ``None`` when the learner does not look for them.
+    :ivar context: the context parameters of an effects-mode operator (:mod:`~.context`), or
+        ``None``.
+    :ivar observations: the distinct observations, in the order first seen (a dict used as an
+        ordered set: recomputing replays them in that order, so the result is deterministic).
     """
 
     name: str
@@ -78,7 +87,7 @@ class Accumulator:
     precondition_objects: set[str] = field(default_factory=set)
     support: int = 0
     costs: _Costs = field(default_factory=_Costs)
-    observations: set[Observation] = field(default_factory=set)
+    observations: dict[Observation, None] = field(default_factory=dict)
     param_objects: list[set[str]] = field(default_factory=list)
     pre: set[Atom] | None = None
     neg_pre: set[Atom] | None = None
@@ -88,6 +97,8 @@ class Accumulator:
     del_rescuers: dict[Atom, set[Atom]] = field(default_factory=dict)
     del_banned: set[Atom] = field(default_factory=set)
     numeric: NumericRows = field(default_factory=NumericRows)
+    shared: SharedPreconditions | None = None
+    context: Context | None = None
 
     def __post_init__(self) -> None:
         if not self.param_objects:
@@ -126,7 +137,7 @@ class Accumulator:
         if obs in self.observations:
             self._add_constants(args, changed)
             return
-        self.observations.add(obs)
+        self.observations[obs] = None
         for objs, arg in zip(self.param_objects, args, strict=True):
             objs.add(arg)
         if self._add_constants(args, [*changed, *(s2.facts ^ s.facts)]):
@@ -154,6 +165,10 @@ class Accumulator:
             self.pre = {a for a in self.pre if lifter.ground(a) in s.facts}
             assert self.post is not None
             self.post = {a for a in self.post if lifter.ground(a) in s2.facts}
+        if self.shared is not None and not self.all_constants:
+            self.shared.observe(args, self.constants, s)
+        if self.context is not None:
+            self.context.observe(args, s, self.constants)
         if self.negative:
             self._filter_negative(self.negative_lifter(args, lifter), s)
 
@@ -220,6 +235,10 @@ class Accumulator:
     def recompute(self) -> None:
         """Recompute every intersection from the kept observations (a constant appeared)."""
         self.pre = self.post = self.neg_pre = None
+        if self.shared is not None:
+            self.shared.reset()
+        if self.context is not None:
+            self.context.reset()
         self.add_explained, self.del_explained, self.del_banned = set(), set(), set()
         self.del_rescuers = {}
         for obs in self.observations:
@@ -227,11 +246,27 @@ class Accumulator:
             self._filter(obs[0], lifter, s, s2)
             self._explain(lifter, s, s2, obs)
 
+    def replay_shared(self) -> None:
+        """Recompute the preconditions over shared objects (a shared object was added)."""
+        if self.shared is None or self.all_constants:
+            return
+        self.shared.reset()
+        for args, pre, _ in self.observations:
+            self.shared.observe(args, self.constants, State(self.index.decode(pre)))
+
     # -- results ----------------------------------------------------------------------------
 
     def precondition(self) -> frozenset[Atom]:
-        """Return the positive preconditions."""
-        return frozenset(self.pre or ())
+        """Return the positive preconditions (with those over shared objects)."""
+        own = frozenset(self.pre or ())
+        if self.shared is None or not self.shared.atoms:
+            return own
+        kinds = self.shared.shared.types
+        types = [
+            next(iter(t)) if len(t := {kinds.get(o, OBJECT) for o in objs}) == 1 else OBJECT
+            for objs in self.param_objects
+        ]
+        return own | self.shared.usable(self.param_objects, types, self.constants)
 
     def negative_precondition(self) -> frozenset[Atom]:
         """Return the negative preconditions (empty unless learned)."""

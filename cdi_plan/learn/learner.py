@@ -24,10 +24,12 @@ from cdi_plan.exceptions import InputError
 from cdi_plan.learn.accumulators import Accumulator
 from cdi_plan.learn.codec import AtomIndex
 from cdi_plan.learn.constraints import constrain
+from cdi_plan.learn.context import Context
 from cdi_plan.learn.lifting import CanonicalEffect, canonical_effect, numeric_changes
 from cdi_plan.learn.naming import effect_names, readable_variables
 from cdi_plan.learn.numeric_model import Evidence, NumericModel, numeric_model
 from cdi_plan.learn.report import LearningReport, OperatorReport
+from cdi_plan.learn.shared import SharedObjects, SharedPreconditions
 from cdi_plan.learn.vocabulary import Vocabulary
 from cdi_plan.model import Atom, Transition
 
@@ -61,6 +63,15 @@ class LearnerConfig:
     seen only with nothing held gets ``(not (grasped can))``. Positive preconditions and
     effects stay over the parameters (an atom that merely held throughout the data, like
     ``(locked door)`` before any unlocking, is no requirement)."""
+    context_depth: int = 2
+    """In effects mode, look for context parameters (the agent, the place, the tool) among the
+    objects at most this many atoms away from the effect's objects (0: none); see
+    :mod:`cdi_plan.learn.context`."""
+    constants: bool = True
+    """Let positive preconditions name objects present in every training problem under the
+    same name and type (childsnack's ``(at ?t kitchen)``), as domain constants; see
+    :mod:`cdi_plan.learn.shared`. Objects changed by an effect without being an argument are
+    constants either way."""
 
 
 class OperatorLearner:
@@ -73,6 +84,8 @@ class OperatorLearner:
         self._precondition_objects: set[str] = set()  # shared with accumulators
         self._action_arities: dict[str, int] = {}
         self._index = AtomIndex()
+        self._shared = SharedObjects(self.vocabulary.object_types)
+        self._changed: set[str] = set()  # predicates some effects-mode transition changes
         self._evidence = Evidence()
         self._numeric_cache: dict[int, tuple[tuple[object, ...], NumericModel]] = {}
         self._labelled: dict[str, Accumulator] = {}
@@ -93,6 +106,7 @@ class OperatorLearner:
         """Record object types (``{"can": "object", "table": "location"}``)."""
         self._domain = None
         self.vocabulary.declare_objects(objects)
+        self._shared.declare(objects)
         if self.config.precondition_objects and not set(objects) <= self._precondition_objects:
             self._precondition_objects.update(objects)
             for acc in self._accumulators():
@@ -132,6 +146,12 @@ class OperatorLearner:
                 for acc in self._accumulators():
                     acc.seed_negative(fresh)
             self._arities.update(fresh)
+        if self.config.constants:
+            version = self._shared.version
+            self._shared.observe(t.episode, t.state, t.next_state)
+            if version != self._shared.version:
+                for acc in self._accumulators():
+                    acc.replay_shared()
 
     def _add_failure(self, t: Transition) -> None:
         if t.action is None:
@@ -183,9 +203,12 @@ class OperatorLearner:
             if len(self._effect_cache) < _CACHE_LIMIT:
                 self._effect_cache[key] = cached
         effect, order = cached
+        self._changed.update(a.name for a in added | deleted)
         acc = self._effects.get(effect)
         if acc is None:
             acc = self._new("", len(order))
+            if self.config.context_depth > 0:
+                acc.context = Context(len(order), depth=self.config.context_depth)
             self._effects[effect] = acc
         acc.observe(order, t.state, t.next_state, t.cost)
         self._evidence.observe(t, id(acc), order)
@@ -199,6 +222,9 @@ class OperatorLearner:
             negative=self.config.negative_preconditions and not all_constants,
             all_constants=all_constants,
             precondition_objects=self._precondition_objects,
+            shared=SharedPreconditions(self._shared)
+            if self.config.constants and not all_constants
+            else None,
         )
 
     def _accumulators(self) -> list[Accumulator]:
@@ -274,9 +300,16 @@ class OperatorLearner:
         self, name: str, acc: Accumulator, signatures: Mapping[str, tuple[str, ...]]
     ) -> Operator:
         types = [self.vocabulary.join(objs) for objs in acc.param_objects]
+        context: set[Atom] = set()
+        own = acc.precondition()
+        if acc.context is not None:
+            variables, context = acc.context.preconditions(self._changed.__contains__, own)
+            types += [self.vocabulary.join(acc.context.objects[v]) for v in variables]
+            position = {v: f"?{acc.arity + i}" for i, v in enumerate(variables)}
+            context = {_rename(a, position) for a in context}
         rename = readable_variables(types)
         params = tuple((rename[f"?{i}"], t) for i, t in enumerate(types))
-        pre = {_rename(a, rename) for a in acc.precondition()}
+        pre = {_rename(a, rename) for a in own | context}
         add, delete = acc.effects()
         neg = {
             _rename(a, rename)

@@ -1,0 +1,286 @@
+"""Context parameters of effects-mode operators: who acts, where, with what.
+
+Without action labels an operator's parameters are the objects of its effect, so a precondition
+about any other object is lost: ``serve(?s ?c ?t)`` (the sandwich, the child, the tray) without
+the place where the child waits and the tray must be, a fastening without the agent that does it
+and the tool in its hand. Applied in a plan, such an operator serves children from anywhere.
+
+A :class:`Context` adds *context parameters*: objects that, in every observed pre-state of the
+operator, stand in the same relations to the effect's objects (and to each other), with those
+relations as preconditions. It works like the least general generalisation of the pre-states
+(Plotkin), one observation at a time:
+
+- the first observation proposes the objects near the effect's (sharing an atom with one, or,
+  up to ``depth`` steps, with an object already proposed), the closest and best connected first,
+  at most ``limit``; each becomes a variable, and the atoms over parameters, variables and
+  constants that name a variable become its candidate preconditions;
+- each later observation binds every variable to an object of its pre-state (distinct objects,
+  none of the effect's), the binding that keeps the most candidates true (a branch-and-bound
+  search with a node budget), and the candidates false under it are dropped; a variable left in
+  no candidate is dropped too.
+
+The binding found for an observation satisfies every candidate kept then, and candidates are
+only ever dropped afterwards, so the operator with its context stays applicable in every training
+pre-state: soundness does not depend on the search finding the best binding (that only decides
+how much is kept). Only variables that constrain something are given to the operator
+(:meth:`Context.preconditions`): one with an atom whose predicate some transition changes, or
+one that ties two other terms together (logistics' city, ``(in-city ?from ?c)`` and
+``(in-city ?to ?c)``); a variable that only says "some waypoint is visible from ``?to``" would add
+groundings and nothing else.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Set as AbstractSet
+from dataclasses import dataclass, field
+
+from cdi_plan.model import Atom, State, is_variable
+
+__all__ = ["Context"]
+
+_NODES = 4000
+"""Search nodes per observation before the best binding found so far is taken."""
+
+
+@dataclass(slots=True)
+class Context:
+    """The context parameters of one effects-mode operator (variables ``?arity``, ...).
+
+    :ivar arity: the number of effect parameters (``?0`` ... ``?arity-1``).
+    :ivar depth: how many steps away from the effect's objects a proposed object may be.
+    :ivar limit: at most this many context variables.
+    :ivar atoms: the candidate preconditions naming a context variable (``None``: none seen).
+    :ivar objects: the objects each variable was bound to.
+    """
+
+    arity: int
+    depth: int = 2
+    limit: int = 6
+    atoms: set[Atom] | None = None
+    objects: dict[str, set[str]] = field(default_factory=dict)
+
+    def reset(self) -> None:
+        """Forget everything (the accumulator replays its observations)."""
+        self.atoms = None
+        self.objects = {}
+
+    def observe(self, args: Sequence[str], s: State, constants: Iterable[str]) -> None:
+        """Generalise over one pre-state, the effect's objects being ``args``."""
+        fixed = {f"?{i}": o for i, o in enumerate(args)}
+        consts = set(constants)
+        if self.atoms is None:
+            self._propose(fixed, s, consts)
+            return
+        if not self.atoms:
+            return
+        binding = _best_binding(self.atoms, fixed, s, consts)
+        full = {**fixed, **binding}
+        self.atoms = {a for a in self.atoms if _ground(a, full) in s.facts}
+        alive = {t for a in self.atoms for t in a.args if t not in fixed and is_variable(t)}
+        self.objects = {v: objs for v, objs in self.objects.items() if v in alive}
+        for v in self.objects:
+            self.objects[v].add(binding[v])
+
+    def _propose(self, fixed: dict[str, str], s: State, constants: set[str]) -> None:
+        chosen = _nearby(set(fixed.values()), s.facts, constants, self.depth, self.limit)
+        names = {o: f"?{self.arity + i}" for i, o in enumerate(chosen)}
+        terms = {o: v for v, o in fixed.items()} | names
+        atoms = set()
+        for fact in s.facts:
+            if any(o in names for o in fact.args) and all(
+                o in terms or o in constants for o in fact.args
+            ):
+                atoms.add(Atom(fact.name, tuple(terms.get(o, o) for o in fact.args)))
+        self.atoms = atoms
+        alive = {t for a in atoms for t in a.args if t in names.values()}
+        self.objects = {v: {o} for o, v in names.items() if v in alive}
+
+    def preconditions(
+        self, dynamic: Callable[[str], bool], own: AbstractSet[Atom] = frozenset()
+    ) -> tuple[list[str], set[Atom]]:
+        """Return the context variables that constrain something, in order, and their atoms.
+
+        :param dynamic: whether some transition changes the predicate of that name.
+        :param own: the operator's other preconditions. A variable always bound to the same
+            object is left out when they say the same about that object as a constant
+            (``(at ?t ?p)`` with ``?p`` always ``kitchen``, next to ``(at ?t kitchen)``).
+        """
+        if not self.atoms:
+            return [], set()
+        keep: set[str] = set()
+        for v, objs in self.objects.items():
+            mine = [a for a in self.atoms if v in a.args]
+            others = {t for a in mine for t in a.args if t != v}
+            if len(objs) == 1 and all(_ground(a, {v: next(iter(objs))}) in own for a in mine):
+                continue
+            if any(dynamic(a.name) for a in mine) or len(others) >= 2:
+                keep.add(v)
+        atoms = {
+            a
+            for a in self.atoms
+            if all(t in keep or not is_variable(t) or int(t[1:]) < self.arity for t in a.args)
+        }
+        return sorted(keep, key=lambda v: int(v[1:])), atoms
+
+
+def _nearby(
+    start: set[str], facts: Iterable[Atom], constants: set[str], depth: int, limit: int
+) -> list[str]:
+    """Return up to ``limit`` objects within ``depth`` atoms of ``start``, nearest first.
+
+    Within one distance, the objects sharing more atoms with those already reached come first,
+    then by name (a deterministic order).
+    """
+    facts = list(facts)
+    reached = set(start)
+    out: list[str] = []
+    for _ in range(depth):
+        links: dict[str, int] = {}
+        for fact in facts:
+            if not reached.intersection(fact.args):
+                continue
+            for o in fact.args:
+                if o not in reached and o not in constants:
+                    links[o] = links.get(o, 0) + 1
+        if not links:
+            break
+        layer = sorted(links, key=lambda o: (-links[o], o))
+        out += layer[: limit - len(out)]
+        reached |= set(layer)
+        if len(out) >= limit:
+            break
+    return out
+
+
+def _ground(atom: Atom, binding: dict[str, str]) -> Atom:
+    return Atom(atom.name, tuple(binding.get(t, t) for t in atom.args))
+
+
+def _best_binding(
+    atoms: set[Atom], fixed: dict[str, str], s: State, constants: set[str]
+) -> dict[str, str]:
+    """Return the binding of the context variables that keeps the most ``atoms`` true in ``s``.
+
+    Variables are bound one at a time, those with the most atoms over already bound terms
+    first; each to an object that makes one of those atoms true, or to none (its atoms are then
+    lost). A branch-and-bound search, cut off after :data:`_NODES` nodes.
+    """
+    variables = sorted(
+        {t for a in atoms for t in a.args if is_variable(t) and t not in fixed},
+        key=lambda v: int(v[1:]),
+    )
+    names = {a.name for a in atoms}
+    index: dict[tuple[str, int, str], list[tuple[str, ...]]] = {}
+    for fact in s.facts:
+        if fact.name in names:
+            index.setdefault((fact.name, -1, ""), []).append(fact.args)
+            for i, o in enumerate(fact.args):
+                index.setdefault((fact.name, i, o), []).append(fact.args)
+    search = _Search(atoms, fixed, s.facts, index, set(fixed.values()) | constants)
+    search.run(variables)
+    return search.best
+
+
+class _Search:
+    """Branch and bound over the context variables' objects (see :func:`_best_binding`)."""
+
+    def __init__(
+        self,
+        atoms: set[Atom],
+        fixed: dict[str, str],
+        facts: frozenset[Atom],
+        index: dict[tuple[str, int, str], list[tuple[str, ...]]],
+        taken: set[str],
+    ) -> None:
+        self.atoms = sorted(atoms)
+        self.fixed, self.facts, self.index, self.taken = fixed, facts, index, taken
+        self.best: dict[str, str] = {}
+        self.best_score = -1
+        self.nodes = 0
+
+    def run(self, variables: list[str]) -> None:
+        self._extend({}, variables, 0)
+
+    def _extend(self, binding: dict[str, str], free: list[str], score: int) -> None:
+        self.nodes += 1
+        if score + self._open(binding, free) <= self.best_score:
+            return  # cannot beat the best binding found
+        if not free:
+            self.best, self.best_score = dict(binding), score
+            return
+        var = max(free, key=lambda v: (self._ready(v, binding), -int(v[1:])))
+        rest = [v for v in free if v != var]
+        used = set(binding.values()) | self.taken
+        options = [o for o in self._candidates(var, binding) if o not in used]
+        for obj in options:
+            if self.nodes > _NODES and self.best_score >= 0:
+                return
+            binding[var] = obj
+            self._extend(binding, rest, score + self._gained(var, binding))
+            del binding[var]
+        self._extend(binding, rest, score)  # leave it unbound: its atoms are lost
+
+    def _known(self, binding: dict[str, str]) -> dict[str, str]:
+        return {**self.fixed, **binding}
+
+    def _ready(self, var: str, binding: dict[str, str]) -> int:
+        """Count the atoms of ``var`` whose other terms are all bound (or objects)."""
+        bound = self._known(binding)
+        return sum(
+            1
+            for a in self.atoms
+            if var in a.args and all(t == var or not is_variable(t) or t in bound for t in a.args)
+        )
+
+    def _candidates(self, var: str, binding: dict[str, str]) -> list[str]:
+        """Return the objects that make some atom of ``var`` true, given ``binding``."""
+        bound = self._known(binding)
+        out: set[str] = set()
+        for a in self.atoms:
+            if var not in a.args:
+                continue
+            key = (a.name, -1, "")  # every fact of the predicate, unless a term narrows it
+            for i, t in enumerate(a.args):
+                obj = t if not is_variable(t) else bound.get(t)
+                if obj is not None:
+                    key = (a.name, i, obj)
+                    break
+            for args in self.index.get(key, ()):
+                if len(args) == len(a.args):
+                    pick = _match(a.args, args, var, bound)
+                    if pick is not None:
+                        out.add(pick)
+        return sorted(out)
+
+    def _gained(self, var: str, binding: dict[str, str]) -> int:
+        """Count the atoms made true by binding ``var`` (all their terms now bound)."""
+        bound = self._known(binding)
+        gained = 0
+        for a in self.atoms:
+            if var in a.args and all(not is_variable(t) or t in bound for t in a.args):
+                gained += _ground(a, bound) in self.facts
+        return gained
+
+    def _open(self, binding: dict[str, str], free: list[str]) -> int:
+        """Count the atoms not yet decided (an upper bound on what is left to gain)."""
+        return sum(1 for a in self.atoms if any(t in free for t in a.args))
+
+
+def _match(
+    pattern: tuple[str, ...], args: tuple[str, ...], var: str, bound: dict[str, str]
+) -> str | None:
+    """Return the object ``var`` takes if ``pattern`` can match ``args``, else ``None``."""
+    pick: str | None = None
+    for term, obj in zip(pattern, args, strict=True):
+        if term == var:
+            if pick is not None and pick != obj:
+                return None
+            pick = obj
+        elif is_variable(term):
+            value = bound.get(term)
+            if value is not None and value != obj:
+                return None
+        elif term != obj:
+            return None
+    return pick

@@ -1,0 +1,187 @@
+"""Context parameters of effects-mode operators: the objects an effect needs but does not change."""
+
+from __future__ import annotations
+
+import itertools
+import random
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from cdi_plan.domain import Operator
+from cdi_plan.learn import LearnerConfig, OperatorLearner
+from cdi_plan.model import Atom, State, Transition, parse_atom, parse_lifted_atom
+
+
+def S(*atoms: str) -> State:
+    return State(frozenset(parse_atom(a) for a in atoms))
+
+
+def A(text: str) -> Atom:
+    return parse_lifted_atom(text)
+
+
+TYPES = {
+    **{f"c{i}": "child" for i in range(4)},
+    **{f"s{i}": "sandwich" for i in range(4)},
+    **{f"t{i}": "tray" for i in range(3)},
+    **{f"table{i}": "place" for i in range(3)},
+}
+
+
+def _serve(child: str, sandwich: str, tray: str, table: str, *extra: str) -> Transition:
+    """Serving: the child waits at the table where the tray is (neither changes)."""
+    static = (f"(waiting {child} {table})", f"(at {tray} {table})", *extra)
+    return Transition(S(f"(ontray {sandwich} {tray})", *static), S(f"(served {child})", *static))
+
+
+SERVES = [
+    _serve("c0", "s0", "t0", "table0", "(at t1 table2)", "(waiting c1 table1)"),
+    _serve("c1", "s1", "t1", "table1", "(at t0 table0)", "(waiting c2 table0)"),
+    _serve("c2", "s2", "t0", "table2", "(at t1 table1)"),
+]
+
+
+def _learn(data: list[Transition], **config) -> OperatorLearner:
+    learner = OperatorLearner(LearnerConfig(mode="effects", **config))
+    learner.declare_objects(TYPES)
+    learner.add_all(data)
+    return learner
+
+
+def test_the_place_shared_by_the_child_and_the_tray_becomes_a_parameter() -> None:
+    (op,) = _learn(SERVES).domain().operators
+    assert op.parameters == (
+        ("?child", "child"),
+        ("?sandwich", "sandwich"),
+        ("?tray", "tray"),
+        ("?place", "place"),
+    )
+    assert op.precondition == {
+        A("(ontray ?sandwich ?tray)"),
+        A("(waiting ?child ?place)"),
+        A("(at ?tray ?place)"),
+    }
+
+
+def test_without_context_the_operator_serves_from_anywhere() -> None:
+    (op,) = _learn(SERVES, context_depth=0).domain().operators
+    assert len(op.parameters) == 3
+    assert op.precondition == {A("(ontray ?sandwich ?tray)")}
+
+
+def test_a_relation_that_holds_only_sometimes_is_dropped() -> None:
+    data = [
+        *SERVES,
+        # the tray is at another table than the child: this serving needs no common place
+        Transition(
+            S("(ontray s3 t2)", "(waiting c3 table0)", "(at t2 table1)"),
+            S("(served c3)", "(waiting c3 table0)", "(at t2 table1)"),
+        ),
+    ]
+    (op,) = _learn(data).domain().operators
+    assert op.precondition == {A("(ontray ?sandwich ?tray)")}
+    assert len(op.parameters) == 3
+
+
+def test_a_static_link_to_one_parameter_only_is_no_context() -> None:
+    # every cell is next to some cell: "?cell2 is next to ?to" constrains nothing
+    def move(a: str, b: str, *nexts: str) -> Transition:
+        facts = [f"(next {x} {y})" for x, y in (n.split() for n in nexts)]
+        return Transition(S(f"(at r {a})", *facts), S(f"(at r {b})", *facts))
+
+    data = [move("x1", "x2", "x2 x3", "x1 x2"), move("x2", "x3", "x3 x4", "x2 x3")]
+    (op,) = _learn(data).domain().operators
+    assert {a.name for a in op.precondition} == {"at", "next"}
+    assert len(op.parameters) == 3  # the robot and the two cells, no context
+
+
+def test_a_static_relation_tying_two_effect_objects_is_kept() -> None:
+    # logistics: a truck drives between locations of one city
+    def drive(truck: str, a: str, b: str, city: str, other: str) -> Transition:
+        facts = (f"(in-city {a} {city})", f"(in-city {b} {city})", f"(in-city l9 {other})")
+        return Transition(S(f"(at {truck} {a})", *facts), S(f"(at {truck} {b})", *facts))
+
+    data = [drive("k1", "l1", "l2", "city1", "city2"), drive("k2", "l3", "l4", "city2", "city1")]
+    (op,) = _learn(data).domain().operators
+    names = [v for v, _ in op.parameters]
+    assert len(names) == 4
+    city = names[3]
+    assert A(f"(in-city {names[1]} {city})") in op.precondition
+    assert A(f"(in-city {names[2]} {city})") in op.precondition
+
+
+# -- the law: with context parameters, every training transition is still some grounding's
+
+
+def _hidden(rng: random.Random, name: str) -> Operator:
+    """An operator over ``?0 ?1 ?2`` whose effect names ``?0`` (and ``?1``) only."""
+    variables = ["?0", "?1", "?2"]
+    pre = {Atom("q", (a, b)) for a, b in itertools.permutations(variables, 2) if rng.random() < 0.4}
+    pre |= {Atom("p", (v,)) for v in variables if rng.random() < 0.4}
+    pre.add(Atom("q", ("?0", "?2")))  # ?2 is context: related to ?0, never changed
+    add = {Atom("r", ("?0", "?1"))} if rng.random() < 0.5 else {Atom("p", ("?1",))}
+    delete = {Atom("p", ("?0",))} if Atom("p", ("?0",)) in pre else set()
+    return Operator(
+        name,
+        tuple((v, "object") for v in variables),
+        frozenset(pre),
+        frozenset(),
+        frozenset(add),
+        frozenset(delete - add),
+    )
+
+
+def _walk(seed: int) -> list[Transition]:
+    rng = random.Random(seed)
+    ops = [_hidden(rng, f"a{i}") for i in range(2)]
+    objects = [f"o{i}" for i in range(4)]
+    ground = [Atom("p", (o,)) for o in objects]
+    ground += [Atom("q", (a, b)) for a, b in itertools.permutations(objects, 2)]
+    ground += [Atom("r", (a, b)) for a, b in itertools.permutations(objects, 2)]
+    out: list[Transition] = []
+    state = State(frozenset(a for a in ground if rng.random() < 0.5))
+    for _ in range(40):
+        options = [
+            (op, args)
+            for op in ops
+            for args in itertools.permutations(objects, 3)
+            if op.applicable(state, args)
+        ]
+        if not options:
+            state = State(frozenset(a for a in ground if rng.random() < 0.5))
+            continue
+        op, args = rng.choice(options)
+        nxt = op.apply(state, args)
+        out.append(Transition(state, nxt))
+        state = nxt
+    return out
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10_000), st.integers(1, 3))
+def test_context_operators_reproduce_their_training_data(seed: int, depth: int) -> None:
+    data = _walk(seed)
+    ops = _learn(data, context_depth=depth).domain().operators
+    for t in data:
+        if not (t.added or t.deleted):
+            continue
+        objects = sorted(t.state.objects() | t.next_state.objects())
+        assert any(
+            op.applicable(t.state, args) and op.apply(t.state, args) == t.next_state
+            for op in ops
+            for args in itertools.product(objects, repeat=len(op.parameters))
+        ), t
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 10_000))
+def test_batch_and_incremental_context_learning_agree(seed: int) -> None:
+    data = _walk(seed)
+    whole = _learn(data).domain()
+    parts = OperatorLearner(LearnerConfig(mode="effects"))
+    parts.declare_objects(TYPES)
+    for t in data:
+        parts.add(t)
+        parts.domain()
+    assert parts.domain() == whole
