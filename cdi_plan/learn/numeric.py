@@ -156,6 +156,7 @@ class _Candidate:
     coefs: tuple[tuple[int, int], ...]  # (monomial index, +1/-1)
     op: str  # ">=" or "<="
     snapped: bool  # the bound is 0, not the data's extreme
+    level: int = 1  # simplicity: 1 simplest, 4 a product (see _level)
 
     def vector(self, width: int) -> np.ndarray:
         v = np.zeros(width)
@@ -174,6 +175,8 @@ def choose_conditions(
     min_evidence: float = 3.0,
     base: np.ndarray | None = None,
     changes: Callable[[Atom], bool] = lambda _: True,
+    consumed: frozenset[Monomial] = frozenset(),
+    related: Callable[[Atom, Atom], bool] = lambda _a, _b: True,
 ) -> tuple[NumericCondition, ...]:
     """Return the numeric preconditions the rows support (see the module docstring).
 
@@ -183,6 +186,12 @@ def choose_conditions(
     :param changes: whether a lifted fluent is changed by this operator (guards are bounds on
         fluents it leaves alone).
     :param base: ``feature_matrix`` of the pre-states over ``common_features(rows)``, if known.
+    :param consumed: the products of fluents the operator's numeric effects use (zenotravel's
+        ``distance * slow-burn``): a guard on one of them is a resource check, as simple as a
+        sum (:func:`_level`).
+    :param related: whether the dynamics tie two dynamic fluents together (one action changes
+        both, or one's change is an expression of the other): a sum of unrelated ones
+        (``water_reserve + y(?a)``) is a guard only with as much evidence as a product.
     """
     pres = [pre for pre, _ in rows]
     if not pres or not monos:
@@ -192,27 +201,38 @@ def choose_conditions(
         base = feature_matrix(pres, features)
     data = monomial_columns(base, features, monos)
     exact = _ExactRows(pres, monos)
-    cands = _candidates(monos, dynamic, safe, data)
+    cands = _candidates(monos, dynamic, safe, data, consumed, related)
     if safe:
         return _finish([(c, _bound(c, exact)) for c in cands], monos)
     assert grounded is not None
     score = _Scorer(data, grounded, min_evidence, _allowance(cands, data))
+    products = sum(1 for c in cands if c.level == 4)
+    score.product_penalty = min_evidence + (float(np.log(products)) if products > 1 else 0.0)
     chosen = _forward(cands, score, exact, len(monos))
     chosen = _prune(chosen, score, monos, changes, exact)
     mask = _inside(chosen, grounded.values)
     return _finish(chosen + _far_sides(chosen, monos, changes, exact, grounded.values[mask]), monos)
 
 
-def _allowance(cands: Sequence[_Candidate], data: np.ndarray) -> float:
+def _allowance(cands: Sequence[_Candidate], data: np.ndarray) -> dict[int, float]:
     """Return the evidence a bound with a constant from the data needs on top of the others.
 
     There are many such candidates (``x + y >= -8``, ``d + x >= -17``, ``x1 + x2 <= 6``), and
     were none of them a precondition, chance alone would show about ``K * exp(-e)`` of the ``K``
     of them with evidence ``e`` or more (the evidence is minus the log of the chance of seeing no
     execution beyond a bound that does not matter): ``ln K`` more is asked of them (Bonferroni).
+    The simplest guards are tested first (:func:`_forward`), so a candidate of level ``L``
+    counts only the ``K`` candidates of level ``L`` or lower: one level-1 bound among 30 needs
+    ``ln 30``, not the ``ln 1000`` of all an operator's candidates.
+
+    :return: the allowance of each level (a dict from level to evidence).
     """
-    offsets = sum(1 for c in cands if _fitted(c, _float_bound(c, data)))
-    return float(np.log(offsets)) if offsets > 1 else 0.0
+    fitted = [c.level for c in cands if _fitted(c, _float_bound(c, data))]
+    out = {}
+    for level in (1, 2, 3, 4):
+        k = sum(1 for f in fitted if f <= level)
+        out[level] = float(np.log(k)) if k > 1 else 0.0
+    return out
 
 
 def _fitted(cand: _Candidate, bound: float) -> bool:
@@ -230,17 +250,25 @@ def _float_bound(cand: _Candidate, data: np.ndarray) -> float:
 def _forward(
     cands: list[_Candidate], score: _Scorer, exact: _ExactRows, width: int
 ) -> list[tuple[_Candidate, Fraction]]:
-    """Choose bounds greedily, the one with the most evidence first, while one has enough."""
+    """Choose bounds greedily, the one with the most evidence first, while one has enough.
+
+    The simplest guards come first (:func:`_level`): only when no guard of level 1 has enough
+    evidence left are those of level 2 considered, and so on up to products. A product of unrelated
+    fluents can cut off more of the sampled groundings than the true guard does (pouring
+    happened where ``carrying >= x(?a) * x(?p)``, because the training grids were small), and
+    chosen first it would leave the true guards (``x(?a) = x(?p)``) no evidence.
+    """
     chosen: list[tuple[_Candidate, Fraction]] = []
     cands = list(cands)
-    while len(chosen) < 2 * width:
-        mask = _inside(chosen, score.grounded.values)
-        fmask = _inside(chosen, score.grounded.failed)
-        best = score.best(cands, mask, fmask)
-        if best is None:
-            break
-        chosen.append((best, _bound(best, exact)))
-        cands.remove(best)
+    for level in (1, 2, 3, 4):
+        while len(chosen) < 2 * width:
+            mask = _inside(chosen, score.grounded.values)
+            fmask = _inside(chosen, score.grounded.failed)
+            best = score.best([c for c in cands if c.level <= level], mask, fmask)
+            if best is None:
+                break
+            chosen.append((best, _bound(best, exact)))
+            cands.remove(best)
     return chosen
 
 
@@ -257,12 +285,13 @@ def _prune(
     of ``x + y >= d`` and ``y - x >= d``), and a bound chosen late may stand in for the far side
     of a guard (``d + x >= -17`` cutting off what ``y - x <= d + 25`` would): each bound is
     scored again on the groundings that satisfy all the other bounds and the far sides
-    (:func:`_far_sides`) the others close.
+    (:func:`_far_sides`) the others close. Of two bounds that stand in for each other, the less
+    simple one goes (:func:`_level`): ``x(?a) <= minx`` rather than ``x(?a) = x(?p)``.
     """
     chosen = list(chosen)
     values, failed = score.grounded.values, score.grounded.failed
     while chosen:
-        weakest: tuple[float, int] | None = None
+        weakest: tuple[int, float, int] | None = None
         for i, (cand, bound) in enumerate(chosen):
             others = chosen[:i] + chosen[i + 1 :]
             far = _far_sides(others, monos, changes, exact, values[_inside(others, values)])
@@ -270,11 +299,12 @@ def _prune(
                 continue  # the far side of another guard: closed there anyway
             others += far
             evidence = score.evidence(cand, _inside(others, values), _inside(others, failed))
-            if evidence < score.need and (weakest is None or evidence < weakest[0]):
-                weakest = (evidence, i)
+            key = (-cand.level, evidence, i)  # the least simple first, then the weakest
+            if evidence < score.need and (weakest is None or key < weakest):
+                weakest = key
         if weakest is None:
             break
-        del chosen[weakest[1]]
+        del chosen[weakest[2]]
     return chosen
 
 
@@ -324,7 +354,7 @@ def _far_sides(
     have |= {(_negated(c.coefs), _FLIP[c.op]) for c, _ in chosen}
     out = []
     for cand, near in chosen:
-        far = _Candidate(cand.coefs, _FLIP[cand.op], False)
+        far = _Candidate(cand.coefs, _FLIP[cand.op], False, cand.level)
         if len(cand.coefs) < 2 or near != 0 or (far.coefs, far.op) in have:
             continue
         if any(changes(f) for j, _ in cand.coefs for f in monos[j]):
@@ -362,7 +392,12 @@ class _ExactRows:
 
 
 def _candidates(
-    monos: Sequence[Monomial], dynamic: Callable[[Atom], bool], safe: bool, data: np.ndarray
+    monos: Sequence[Monomial],
+    dynamic: Callable[[Atom], bool],
+    safe: bool,
+    data: np.ndarray,
+    consumed: frozenset[Monomial] = frozenset(),
+    related: Callable[[Atom, Atom], bool] = lambda _a, _b: True,
 ) -> list[_Candidate]:
     exprs = _expressions(monos, dynamic, safe)
     if not exprs:
@@ -376,11 +411,52 @@ def _candidates(
     out: list[_Candidate] = []
     for coefs, low, high in zip(exprs, lows, highs, strict=True):
         key = tuple(sorted(coefs))
+        level = _level(key, monos, dynamic, consumed, related)
         for op, extreme in ((">=", low), ("<=", high)):
-            out.append(_Candidate(key, op, False))
+            out.append(_Candidate(key, op, False, level))
             if len(coefs) > 1 and not safe and (extreme > 0 if op == ">=" else extreme < 0):
-                out.append(_Candidate(key, op, True))
+                out.append(_Candidate(key, op, True, level))
     return list(dict.fromkeys(out))
+
+
+def _level(
+    coefs: tuple[tuple[int, int], ...],
+    monos: Sequence[Monomial],
+    dynamic: Callable[[Atom], bool],
+    consumed: frozenset[Monomial] = frozenset(),
+    related: Callable[[Atom, Atom], bool] = lambda _a, _b: True,
+) -> int:
+    """Return how simple a left-hand side is: the guards tried first have the lowest level.
+
+    1: the difference of two fluents of one function (``x(?a) - x(?p)``: coordinates, an
+    equality when both sides are kept); 2: one fluent against a constant (``carrying >= 1``)
+    or against a static fluent (``carrying <= max_carry``; when both fit the data, the
+    smaller constant wins, :meth:`_Scorer.best`: ``value + 1 <= max_int`` moves with the
+    problem where ``value <= 5`` copies one); 3: any
+    other sum of plain fluents (``x + y >= d``), or one with products the operator's effects use
+    (``fuel >= distance * burn``, ``consumed``); 4: any other product of fluents, or a sum of
+    dynamic fluents the dynamics do not relate (``water_reserve + y(?a) <= 20``), which needs
+    ``min_evidence`` and the logarithm of the number of such candidates more evidence
+    (``_Scorer.product_penalty``): ``water_reserve * y(?a)`` can separate a walk's executions
+    by chance. On small training grids the plants the walks watered can all lie on one border,
+    so ``x(?a) <= minx`` fits them as well as ``x(?a) = x(?p)`` and cuts off more: tried first,
+    the coordinates win.
+    """
+    terms = [monos[j] for j, _ in coefs]
+    if any(len(m) > 1 for m in terms):
+        return 3 if all(len(m) == 1 or m in consumed for m in terms) else 4
+    if len(terms) == 1:
+        return 2
+    if len(terms) == 2 and coefs[0][1] != coefs[1][1]:  # a difference
+        a, b = terms[0][0], terms[1][0]
+        if a.name == b.name:
+            return 1
+        if not dynamic(a) or not dynamic(b):
+            return 2
+    moving = [m[0] for m in terms if dynamic(m[0])]
+    if any(not related(a, b) for a, b in itertools.combinations(moving, 2)):
+        return 4  # a sum of fluents the dynamics never tie together
+    return 3
 
 
 def _expressions(
@@ -442,8 +518,12 @@ def _satisfies(cand: _Candidate, bound: Fraction, matrix: np.ndarray) -> np.ndar
 class _Scorer:
     """The evidence of candidate bounds on the sampled groundings (see :meth:`scores`)."""
 
-    def __init__(self, data: np.ndarray, grounded: Grounded, need: float, allowance: float) -> None:
+    def __init__(
+        self, data: np.ndarray, grounded: Grounded, need: float, allowance: dict[int, float]
+    ) -> None:
         self.data, self.grounded, self.need, self.allowance = data, grounded, need, allowance
+        self.product_penalty = 0.0
+        """What a product guard not used by the effects must show on top (:func:`_level`)."""
 
     def scores(
         self, cands: Sequence[_Candidate], mask: np.ndarray, fmask: np.ndarray
@@ -477,7 +557,10 @@ class _Scorer:
                     n_in > 0, (len(rows) - n_in) * np.maximum(executed - 1, 0) / n_in, 0.0
                 )
         fitted = ~snapped & (bounds != 0)
-        scores = np.maximum(scores - np.where(fitted, self.allowance, 0.0), 0.0)
+        products = np.array([c.level == 4 for c in cands])
+        allowance = np.array([self.allowance.get(c.level, 0.0) for c in cands])
+        penalty = np.where(fitted, allowance, 0.0) + np.where(products, self.product_penalty, 0.0)
+        scores = np.maximum(scores - penalty, 0.0)
         failed = self.grounded.failed[fmask]
         if len(failed):
             fv = failed @ vectors
@@ -518,7 +601,18 @@ def _finish(
         expr = Expr.of([(monos[j], c) for j, c in cand.coefs]) + Expr.constant(-bound)
         cond = NumericCondition(expr, cand.op)  # type: ignore[arg-type]
         out.setdefault(_key(cond), cond)
-    return tuple(sorted(out.values(), key=str))
+    return tuple(sorted(_equalities(list(out.values())), key=str))
+
+
+def _equalities(conds: list[NumericCondition]) -> list[NumericCondition]:
+    """Merge ``e >= 0`` and ``e <= 0`` into ``e = 0`` (``(= (x ?a) (x ?t))``)."""
+    upper = {_key(c)[0] for c in conds if _key(c)[1] == "<="}
+    lower = {_key(c)[0] for c in conds if _key(c)[1] == ">="}
+    both = upper & lower
+    out = [c for c in conds if _key(c)[0] not in both]
+    for expr in sorted(both, key=str):
+        out.append(NumericCondition(expr, "="))
+    return out
 
 
 def _key(cond: NumericCondition) -> tuple[Expr, str]:

@@ -8,8 +8,9 @@ evidence into numeric preconditions, numeric effects and notes for the report.
 
 from __future__ import annotations
 
+import itertools
 import random
-from collections.abc import Collection, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from fractions import Fraction
 
@@ -63,14 +64,24 @@ class Evidence:
 
     :ivar pool_size: how many distinct observed pre-states to keep (a uniform sample), each with
         the operator and grounding executed there.
+    :ivar own_size: how many pre-states of each operator's own executions to keep besides (a
+        uniform sample of them): an operator seen in few of the pooled states (pouring water
+        happens in 2 of 500) would otherwise have no evidence for any guard. Under the
+        hypothesis that a bound does not matter, where an execution lies relative to it does
+        not depend on the state being drawn for that execution, so the evidence keeps its
+        meaning (:meth:`groundings`).
     """
 
     pool_size: int = 500
+    own_size: int = 100
     dynamic: set[str] = field(default_factory=set)
     decreased: set[str] = field(default_factory=set)
     pool: list[_Sample] = field(default_factory=list)
+    own: dict[int, list[_Sample]] = field(default_factory=dict)
+    together: set[tuple[str, str]] = field(default_factory=set)
     failures: dict[str, list[tuple[tuple[str, ...], State]]] = field(default_factory=dict)
     seen: int = 0
+    _own_seen: dict[int, int] = field(default_factory=dict)
     _rng: random.Random = field(default_factory=lambda: random.Random(0))
 
     @property
@@ -89,12 +100,10 @@ class Evidence:
         if pre != post:
             self._changes(pre, post)
         self.seen += 1
-        if len(self.pool) < self.pool_size:
-            self.pool.append(_Sample(t.state, operator, args))
-            return
-        j = self._rng.randrange(self.seen)
-        if j < self.pool_size:
-            self.pool[j] = _Sample(t.state, operator, args)
+        sample = _Sample(t.state, operator, args)
+        _reservoir(self.pool, self.pool_size, self.seen, sample, self._rng)
+        seen = self._own_seen[operator] = self._own_seen.get(operator, 0) + 1
+        _reservoir(self.own.setdefault(operator, []), self.own_size, seen, sample, self._rng)
 
     def _changes(self, pre: FluentMap, post: FluentMap) -> None:
         """Record the names of the fluents that differ between ``pre`` and ``post``."""
@@ -112,6 +121,9 @@ class Evidence:
             gone = {f.name for f in pre.keys() - post.keys()}
             dynamic |= gone
             decreased |= gone
+        names = sorted({f.name for f, v in post.items() if pre.get(f) != v})
+        if 1 < len(names) <= 20:
+            self.together.update(itertools.combinations(names, 2))
 
     def is_accumulator(self, name: str) -> bool:
         """Return whether ``name`` is nullary and only ever increased.
@@ -146,7 +158,9 @@ class Evidence:
         target, arity = id(acc), len(variables)
         values: list[list[float]] = []
         executed: list[bool] = []
-        for sample in self.pool:
+        pooled = {id(x) for x in self.pool}
+        own = [x for x in self.own.get(target, ()) if id(x) not in pooled]
+        for sample in [*self.pool, *own]:
             facts, fluents = sample.indexes()
             mine = sample.operator == target
             columns = [(fluents.get(f.name, _NONE), f.args) for f in features]
@@ -182,6 +196,18 @@ class Evidence:
             if all(v is not None for v in row.values()):
                 out.append({f: Fraction(v) for f, v in row.items() if v is not None})
         return out
+
+
+def _reservoir(
+    kept: list[_Sample], size: int, seen: int, sample: _Sample, rng: random.Random
+) -> None:
+    """Keep ``sample`` in a uniform sample of at most ``size`` of the ``seen`` so far."""
+    if len(kept) < size:
+        kept.append(sample)
+        return
+    j = rng.randrange(seen)
+    if j < size:
+        kept[j] = sample
 
 
 def _ground(atom: Atom, binding: dict[str, str]) -> Atom:
@@ -277,8 +303,31 @@ def numeric_model(
         min_evidence=min_evidence,
         base=base,
         changes=set(changed).__contains__,
+        consumed=frozenset(m for e in effects for m, _ in e.expr.terms if len(m) > 1),
+        related=_relation(evidence, effects),
     )
     return NumericModel(conditions, tuple(effects), tuple(notes))
+
+
+def _relation(evidence: Evidence, effects: list[NumericEffect]) -> Callable[[Atom, Atom], bool]:
+    """Return whether two fluents are tied by the dynamics.
+
+    They are when they are of one function, when some transition changed both, or when one of
+    this operator's effects on one is an expression of the other (``increase value rate``).
+    """
+    pairs = set(evidence.together)
+    for e in effects:
+        for f in e.expr.fluents():
+            pairs.add(_pair(e.fluent.name, f.name))
+
+    def related(a: Atom, b: Atom) -> bool:
+        return a.name == b.name or _pair(a.name, b.name) in pairs
+
+    return related
+
+
+def _pair(a: str, b: str) -> tuple[str, str]:
+    return (a, b) if a <= b else (b, a)
 
 
 def _grounded(

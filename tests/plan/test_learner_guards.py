@@ -1,0 +1,139 @@
+"""Numeric guards that generalise: the simplest guard the data supports, products only for cause."""
+
+from __future__ import annotations
+
+import random
+
+from cdi_plan.learn import OperatorLearner
+from cdi_plan.model import Atom, FluentMap, State, Transition
+from cdi_plan.numeric import Expr, NumericCondition
+
+X, Y, C = "x", "y", "carrying"
+
+
+def _state(agent: tuple[int, int], carrying: int, things: dict[str, tuple[int, int]]) -> State:
+    values: dict[Atom, int] = {
+        Atom(X, ("a",)): agent[0],
+        Atom(Y, ("a",)): agent[1],
+        Atom(C, ("a",)): carrying,
+        Atom("size"): 9,
+    }
+    for name, (x, y) in things.items():
+        values[Atom(X, (name,))] = x
+        values[Atom(Y, (name,))] = y
+    return State(frozenset(), FluentMap(values))
+
+
+def watering_walk(seed: int, steps: int = 1500) -> list[Transition]:
+    """An agent walks a 9x9 grid, loads water at the tap, pours it on the plants it stands on.
+
+    Plants sit near the origin, so ``carrying >= x(a) * x(p)`` separates the pourings from the
+    other groundings about as well as the true ``x(a) = x(p), y(a) = y(p)`` does.
+    """
+    rng = random.Random(seed)
+    out: list[Transition] = []
+    for episode in range(steps // 50):
+        things = {"tap": (rng.randint(1, 9), rng.randint(1, 9))}
+        things |= {f"p{i}": (rng.randint(1, 3), rng.randint(1, 3)) for i in range(3)}
+        agent, carrying = (rng.randint(1, 9), rng.randint(1, 9)), 0
+        for _ in range(50):
+            before = _state(agent, carrying, things)
+            at = [name for name, pos in things.items() if pos == agent]
+            plants = [p for p in at if p != "tap" and carrying >= 1]
+            if plants and rng.random() < 0.7:
+                action, carrying = Atom("pour", ("a", plants[0])), carrying - 1
+            elif "tap" in at and carrying < 4 and rng.random() < 0.7:
+                action, carrying = Atom("load", ("a", "tap")), carrying + 1
+            else:  # walk towards a random thing now and then, so that pouring happens
+                goal = things[rng.choice(sorted(things))]
+                dx = (goal[0] > agent[0]) - (goal[0] < agent[0])
+                dy = 0 if dx else (goal[1] > agent[1]) - (goal[1] < agent[1])
+                if rng.random() < 0.3 or (dx, dy) == (0, 0):
+                    dx, dy = rng.choice([(1, 0), (-1, 0), (0, 1), (0, -1)])
+                nxt = (min(9, max(1, agent[0] + dx)), min(9, max(1, agent[1] + dy)))
+                if nxt == agent:
+                    continue
+                name = {(1, 0): "right", (-1, 0): "left", (0, 1): "up", (0, -1): "down"}
+                action, agent = Atom(name[(dx, dy)], ("a",)), nxt
+            after = _state(agent, carrying, things)
+            out.append(Transition(before, after, action, episode=str(episode)))
+    return out
+
+
+def _learn(data: list[Transition]) -> OperatorLearner:
+    learner = OperatorLearner()
+    learner.declare_objects({"a": "agent", "tap": "tap", **{f"p{i}": "plant" for i in range(3)}})
+    learner.add_all(data)
+    return learner
+
+
+def _coordinates(var: str, target: str, axis: str) -> NumericCondition:
+    return NumericCondition(
+        Expr.of([((Atom(axis, (var,)),), 1), ((Atom(axis, (target,)),), -1)]), "="
+    )
+
+
+def test_equal_coordinates_are_preferred_to_products_of_unrelated_fluents() -> None:
+    domain = _learn(watering_walk(0)).domain()
+    pour = domain.operator("pour")
+    conditions = set(pour.numeric_precondition)
+    agent, plant = (v for v, _ in pour.parameters)
+    for axis in (X, Y):
+        assert any(
+            {c, NumericCondition(-c.expr, "=")} & conditions
+            for c in [_coordinates(agent, plant, axis)]
+        ), pour.numeric_precondition
+    assert all(all(len(m) <= 1 for m, _ in c.expr.terms) for c in conditions), conditions
+
+
+def test_the_learned_guards_hold_in_every_training_pre_state() -> None:
+    data = watering_walk(1)
+    domain = _learn(data).domain()
+    for t in data:
+        assert t.action is not None
+        op = domain.operator(t.action.name)
+        assert op.applicable(t.state, t.action.args), (op.numeric_precondition, t)
+        assert op.apply(t.state, t.action.args) == t.next_state
+
+
+def test_a_rare_operator_gets_its_guard_from_its_own_executions() -> None:
+    # pouring is a few percent of the steps: the shared sample of states holds few of them
+    data = watering_walk(2)
+    pours = sum(1 for t in data if t.action and t.action.name == "pour")
+    assert pours < 0.1 * len(data)
+    pour = _learn(data).domain().operator("pour")
+    assert any(c.op == "=" for c in pour.numeric_precondition), pour.numeric_precondition
+
+
+def test_a_product_the_effect_consumes_is_a_guard() -> None:
+    # fuel >= distance * burn: the effect decreases fuel by that product
+    rng = random.Random(3)
+    data = []
+    for _ in range(400):
+        fuel, distance, burn = rng.randint(0, 40), rng.randint(1, 6), rng.randint(1, 4)
+        state = State(
+            frozenset(),
+            FluentMap(
+                {
+                    Atom("fuel", ("p",)): fuel,
+                    Atom("distance", ("c1", "c2")): distance,
+                    Atom("burn", ("p",)): burn,
+                }
+            ),
+        )
+        if fuel >= distance * burn:
+            after = dict(state.fluents)
+            after[Atom("fuel", ("p",))] = fuel - distance * burn
+            fly = Atom("fly", ("p", "c1", "c2"))
+            data.append(Transition(state, State(frozenset(), FluentMap(after)), fly))
+        else:  # the same state, a failed attempt: the executor could not fly
+            data.append(Transition(state, state, Atom("fly", ("p", "c1", "c2")), success=False))
+    learner = OperatorLearner()
+    learner.add_all(data)
+    fly = learner.domain().operator("fly")
+    products = [c for c in fly.numeric_precondition if any(len(m) == 2 for m, _ in c.expr.terms)]
+    assert products, fly.numeric_precondition
+    plane, c1, c2 = (v for v, _ in fly.parameters)
+    fuel, dist, burn = Atom("fuel", (plane,)), Atom("distance", (c1, c2)), Atom("burn", (plane,))
+    want = Expr.of([((fuel,), 1), (tuple(sorted((burn, dist))), -1)])
+    assert any(c.expr in (want, -want) for c in products), products
