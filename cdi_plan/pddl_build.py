@@ -99,6 +99,8 @@ class NameMap:
             return table[name]
         if kind == "type" and name == OBJECT:
             return self.root
+        if kind == "function" and name == TOTAL_COST:
+            return TOTAL_COST  # the action-costs fluent keeps its name: problems set it
         used = self._used["variable" if kind == "variable" else ""]
         base = _sanitise(name)
         if base in _RESERVED and kind != "variable":
@@ -244,7 +246,7 @@ class _Builder:
         eff: list[Formula] = [self.atom(a, vt) for a in sorted(op.add)]
         eff += [Not(self.atom(a, vt)) for a in sorted(op.delete - op.add)]
         eff += [self.effect(e, vt) for e in sorted(op.numeric_effect, key=str)]
-        if self.domain.has_costs:
+        if self.domain.has_costs and not _counts_cost(op):
             cost = op.cost if op.cost is not None else 1
             eff.append(Increase(NumericFunction(TOTAL_COST), _numeric_value(cost)))
         return Action(
@@ -255,6 +257,16 @@ class _Builder:
         )
 
 
+def _counts_cost(op: Operator) -> bool:
+    """Return whether ``op`` has its own numeric effect on ``total-cost`` (a fluent of the data)."""
+    return any(e.fluent.name == TOTAL_COST and not e.fluent.args for e in op.numeric_effect)
+
+
+def _declares_cost(domain: Domain) -> bool:
+    """Return whether the domain needs ``(total-cost)``: action costs or a ``total-cost`` fluent."""
+    return domain.has_costs or any(f.name == TOTAL_COST and not f.types for f in domain.functions)
+
+
 def _requirements(domain: Domain) -> set[Requirements]:
     reqs = {Requirements.STRIPS, Requirements.TYPING}
     ops = domain.operators
@@ -262,7 +274,7 @@ def _requirements(domain: Domain) -> set[Requirements]:
         reqs.add(Requirements.NEG_PRECONDITION)
     if any(op.excluded for op in ops):
         reqs |= {Requirements.EQUALITY, Requirements.NEG_PRECONDITION}
-    if domain.has_costs:
+    if _declares_cost(domain):
         reqs.add(Requirements.ACTION_COSTS)
     if domain.functions or domain.is_numeric:
         reqs.add(Requirements.NUMERIC_FLUENTS)
@@ -286,7 +298,7 @@ def domain_to_pddl(domain: Domain, names: NameMap | None = None) -> PddlDomain:
     functions: dict[NumericFunction, None] = {
         b.signature(f, "function"): None for f in domain.functions if f.name != TOTAL_COST
     }
-    if domain.has_costs:
+    if _declares_cost(domain):
         functions[NumericFunction(TOTAL_COST)] = None
     actions = [b.action(op) for op in sorted(domain.operators, key=lambda o: o.name)]
     return PddlDomain(
