@@ -25,7 +25,7 @@ from cdi_plan.domain import OBJECT
 from cdi_plan.learn.codec import AtomIndex
 from cdi_plan.learn.context import Context
 from cdi_plan.learn.lifting import Lifter, variable
-from cdi_plan.learn.numeric import NumericRows
+from cdi_plan.learn.numeric_rows import NumericRows
 from cdi_plan.learn.shared import SharedPreconditions
 from cdi_plan.model import Atom, FluentMap, Number, State
 
@@ -302,16 +302,24 @@ class Accumulator:
         return frozenset(add), frozenset(delete)
 
     def unexplained(self) -> list[str]:
-        """Describe the observations the learned effects do not reproduce (non-STRIPS data)."""
+        """Describe the observations the learned effects do not reproduce (non-STRIPS data).
+
+        The predicted post-state ``(s - D) | A`` differs from the observed one exactly on the
+        adds not observed after, the deletes (not re-added) observed after, and the atoms that
+        changed although no effect names them; only the changed atoms are decoded, so the
+        check costs the size of the change, not of the state.
+        """
         (add, delete), out = self.effects(), []
-        for obs in sorted(self.observations):
-            lifter, s, s2 = self._decoded(obs)
-            args = obs[0]
-            predicted = (s.facts - {lifter.ground(d) for d in delete}) | {
-                lifter.ground(a) for a in add
-            }
-            if predicted != s2.facts:
-                diff = sorted(map(str, predicted ^ s2.facts))
+        index = self.index
+        for args, pre, post in sorted(self.observations):
+            ground = Lifter(args).ground
+            adds = {ground(a) for a in add}
+            deletes = {ground(d) for d in delete} - adds
+            wrong = {a for a in adds if not index.holds(post, a)}
+            wrong |= {d for d in deletes if index.holds(post, d)}
+            wrong |= index.decode(pre ^ post) - adds - deletes
+            if wrong:
+                diff = sorted(map(str, wrong))
                 out.append(f"{self.name}{list(args)}: mispredicts {' '.join(diff[:4])}")
         return out
 

@@ -14,8 +14,6 @@ from __future__ import annotations
 from collections.abc import Iterable
 from operator import itemgetter
 
-import numpy as np
-
 from cdi_plan.model import Atom, State
 
 __all__ = ["AtomIndex"]
@@ -82,6 +80,8 @@ def _mask_of(bits: list[int]) -> int:
         for bit in bits:
             mask |= 1 << bit
         return mask
+    import numpy as np  # only for large states: classical learning never needs it otherwise
+
     flags = np.zeros(max(bits) + 1, dtype=np.uint8)
     flags[bits] = 1
     return int.from_bytes(np.packbits(flags, bitorder="little").tobytes(), "little")
@@ -96,6 +96,8 @@ def _bits_of(mask: int) -> list[int]:
             out.append(low.bit_length() - 1)
             mask ^= low
         return out
+    import numpy as np
+
     raw = np.frombuffer(mask.to_bytes((mask.bit_length() + 7) // 8, "little"), dtype=np.uint8)
     positions: list[int] = np.flatnonzero(np.unpackbits(raw, bitorder="little")).tolist()
     return positions

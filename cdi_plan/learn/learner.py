@@ -25,9 +25,10 @@ from cdi_plan.learn.accumulators import Accumulator
 from cdi_plan.learn.codec import AtomIndex
 from cdi_plan.learn.constraints import constrain
 from cdi_plan.learn.context import Context
+from cdi_plan.learn.evidence import Evidence
 from cdi_plan.learn.lifting import CanonicalEffect, canonical_effect, numeric_changes
 from cdi_plan.learn.naming import effect_names, readable_variables
-from cdi_plan.learn.numeric_model import Evidence, NumericModel, numeric_model
+from cdi_plan.learn.numeric_rows import NumericModel
 from cdi_plan.learn.report import LearningReport, OperatorReport
 from cdi_plan.learn.shared import SharedObjects, SharedPreconditions
 from cdi_plan.learn.vocabulary import Vocabulary
@@ -336,6 +337,10 @@ class OperatorLearner:
         cached = self._numeric_cache.get(id(acc))
         if cached is not None and cached[0] == key:
             return cached[1]
+        if not acc.numeric.count:
+            return NumericModel()
+        from cdi_plan.learn.numeric_model import numeric_model  # numpy: numeric data only
+
         model = numeric_model(
             acc,
             self._evidence,

@@ -1,4 +1,4 @@
-"""Numeric observations of one operator, and the numeric preconditions they support.
+"""The numeric preconditions one operator's observations support.
 
 Preconditions are chosen to generalise beyond the training range. For every fluent ``x`` of the
 operator that some action changes (*dynamic*; a bound on a fluent no action changes would only
@@ -24,116 +24,18 @@ convex hull).
 from __future__ import annotations
 
 import itertools
-import random
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
 
-from cdi_plan.learn.lifting import Lifter
 from cdi_plan.learn.numeric_fit import feature_matrix, monomial_columns
-from cdi_plan.model import Atom, FluentMap, State
+from cdi_plan.learn.numeric_rows import Values, common_features
+from cdi_plan.model import Atom
 from cdi_plan.numeric import Expr, Monomial, NumericCondition
 
-__all__ = ["Grounded", "NumericRows", "changed_fluents", "choose_conditions", "common_features"]
-
-Values = dict[Atom, Fraction]
-
-
-@dataclass(slots=True)
-class NumericRows:
-    """Distinct ``(grounding, pre fluents, post fluents)`` of one operator's observations.
-
-    At most ``limit`` rows are kept (a uniform reservoir sample beyond that); they are lifted when
-    a model is asked for, with the operator's constants of that moment.
-    """
-
-    limit: int = 5000
-    rows: list[tuple[tuple[str, ...], FluentMap, FluentMap]] = field(default_factory=list)
-    seen: set[tuple[tuple[str, ...], FluentMap, FluentMap]] = field(default_factory=set)
-    count: int = 0
-    _rng: random.Random = field(default_factory=lambda: random.Random(0))
-    _cache: tuple[frozenset[str], int, list[tuple[Values, Values]]] | None = None
-    _replaced: int = 0
-
-    def observe(self, args: tuple[str, ...], s: State, s2: State) -> None:
-        """Add the fluent values of one transition."""
-        if not s.fluents and not s2.fluents:
-            return
-        row = (args, s.fluents, s2.fluents)
-        if row in self.seen:
-            return
-        self.count += 1
-        if len(self.rows) < self.limit:
-            self.rows.append(row)
-            self.seen.add(row)
-            return
-        j = self._rng.randrange(self.count)
-        if j < self.limit:
-            self.seen.discard(self.rows[j])
-            self.rows[j] = row
-            self.seen.add(row)
-            self._replaced += 1
-
-    def lifted(self, constants: frozenset[str]) -> list[tuple[Values, Values]]:
-        """Return the rows as lifted ``(pre, post)`` values.
-
-        Only the rows new since the last call with the same constants are lifted.
-        """
-        cached = self._cache
-        if cached is not None and cached[0] == constants and cached[1] == self._replaced:
-            out = cached[2]
-        else:
-            out = []
-        liftings: dict[tuple[str, ...], tuple[Lifter, dict[Atom, tuple[Atom, ...]]]] = {}
-        for args, pre, post in self.rows[len(out) :]:
-            known = liftings.get(args)
-            if known is None:
-                known = liftings[args] = (Lifter(args, constants), {})
-            out.append((_lifted(*known, pre), _lifted(*known, post)))
-        self._cache = (constants, self._replaced, out)
-        return list(out)
-
-
-def changed_fluents(rows: Sequence[tuple[Values, Values]]) -> list[Atom]:
-    """Return the lifted fluents whose value differs before and after in some row."""
-    out: set[Atom] = set()
-    for pre, post in rows:
-        known = 0
-        for f, v in post.items():
-            before = pre.get(f)
-            if before is not None:
-                known += 1
-            if before != v:
-                out.add(f)
-        if known != len(pre):  # fluents known before only
-            out.update(pre.keys() - post.keys())
-    return sorted(out)
-
-
-def common_features(rows: Sequence[tuple[Values, Values]]) -> list[Atom]:
-    """Return the lifted fluents known in every pre-state."""
-    if not rows:
-        return []
-    common = set(rows[0][0])
-    for pre, _ in rows[1:]:
-        common &= pre.keys()
-    return sorted(common)
-
-
-def _lifted(lifter: Lifter, memo: dict[Atom, tuple[Atom, ...]], fluents: FluentMap) -> Values:
-    """Lift the fluents of one row (``memo`` caches the liftings of a fluent by this lifter)."""
-    out: Values = {}
-    for fluent, value in fluents.items():
-        lifted = memo.get(fluent)
-        if lifted is None:
-            lifted = memo[fluent] = tuple(lifter.lift(fluent))
-        if lifted:
-            v = value if type(value) is Fraction else Fraction(value)
-            for atom in lifted:
-                out[atom] = v
-    return out
+__all__ = ["Grounded", "choose_conditions"]
 
 
 @dataclass(frozen=True, slots=True)

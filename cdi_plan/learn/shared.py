@@ -55,6 +55,7 @@ class SharedObjects:
     version: int = 0
     _episodes: dict[str | None, set[str]] = field(default_factory=dict)
     _pending: set[str] = field(default_factory=set)
+    _seen: set[tuple[str | None, State]] = field(default_factory=set)  # recent, bounded
 
     def declare(self, objects: Iterable[str]) -> None:
         """Record objects declared for the problem of the next transition."""
@@ -65,8 +66,12 @@ class SharedObjects:
         known = self._episodes.get(episode)
         fresh = set(self._pending)
         self._pending.clear()
+        if len(self._seen) > 20_000:
+            self._seen.clear()
         for s in states:
-            fresh |= s.objects()
+            if (episode, s) not in self._seen:  # a state's objects are read once per episode
+                self._seen.add((episode, s))
+                fresh |= s.objects()
         if known is None:
             self._episodes[episode] = fresh
             if len(self._episodes) == 1:
