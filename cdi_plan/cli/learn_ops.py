@@ -52,6 +52,27 @@ _PROGRESS_MIN_BYTES = 1 << 20
     show_default=True,
     help="Evidence needed to keep a numeric bound in general mode (see docs/learning.md).",
 )
+@click.option(
+    "--unseen-bounds",
+    type=click.Choice(["open", "hull"]),
+    default="open",
+    show_default=True,
+    help="A fluent an operator can push forever with no bound in the data: open leaves it "
+    "unbounded, hull bounds it at the farthest value observed.",
+)
+@click.option(
+    "--constants/--no-constants",
+    default=True,
+    show_default=True,
+    help="Let preconditions name objects every training problem has (domain constants).",
+)
+@click.option(
+    "--context-depth",
+    type=click.IntRange(min=0),
+    default=2,
+    show_default=True,
+    help="Effects mode: look for context parameters up to this many atoms away (0: none).",
+)
 @click.option("--domain-name", default="learned", show_default=True, help="The domain's name.")
 def main(
     transitions: str,
@@ -61,6 +82,9 @@ def main(
     negative_preconditions: bool,
     numeric_preconditions: str,
     min_evidence: float,
+    unseen_bounds: str,
+    constants: bool,
+    context_depth: int,
     domain_name: str,
 ) -> None:
     """Learn a lifted PDDL domain from TRANSITIONS.jsonl ('-' reads standard input)."""
@@ -70,6 +94,9 @@ def main(
         domain_name,
         numeric_preconditions,  # type: ignore[arg-type]
         min_evidence,
+        context_depth=context_depth,
+        constants=constants,
+        unseen_bounds=unseen_bounds,  # type: ignore[arg-type]
     )
     with reporting_errors():
         learner = OperatorLearner(config)

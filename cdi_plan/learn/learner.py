@@ -73,6 +73,12 @@ class LearnerConfig:
     same name and type (childsnack's ``(at ?t kitchen)``), as domain constants; see
     :mod:`cdi_plan.learn.shared`. Objects changed by an effect without being an argument are
     constants either way."""
+    unseen_bounds: Literal["open", "hull"] = "open"
+    """A fluent an operator can push forever (it does not delete its own preconditions, and
+    every observed effect moved the fluent the same way) with no bound the data shows:
+    ``open`` leaves it unbounded (a test problem may need more than the walks reached);
+    ``hull`` bounds it at the farthest value observed (sound on the data, a finite state
+    space)."""
 
 
 class OperatorLearner:
@@ -347,6 +353,7 @@ class OperatorLearner:
             action,
             safe=self.config.numeric_preconditions == "safe",
             min_evidence=self.config.min_evidence,
+            unseen=self.config.unseen_bounds,
         )
         self._numeric_cache[id(acc)] = (key, model)
         return model

@@ -137,3 +137,58 @@ def test_a_product_the_effect_consumes_is_a_guard() -> None:
     fuel, dist, burn = Atom("fuel", (plane,)), Atom("distance", (c1, c2)), Atom("burn", (plane,))
     want = Expr.of([((fuel,), 1), (tuple(sorted((burn, dist))), -1)])
     assert any(c.expr in (want, -want) for c in products), products
+
+
+def _rates(seed: int) -> list[Transition]:
+    """``raise(c)``: ``rate + 1 <= 10`` in truth, but no walk of 30 steps gets near 10."""
+    rng = random.Random(seed)
+    out = []
+    for episode in range(6):
+        rate = 0
+        for _ in range(30):
+            before = State(
+                frozenset({Atom("counter", ("c",))}), FluentMap({Atom("rate", ("c",)): rate})
+            )
+            step = rng.choice([1, -1]) if rate else 1
+            rate += step
+            after = State(
+                frozenset({Atom("counter", ("c",))}), FluentMap({Atom("rate", ("c",)): rate})
+            )
+            name = "raise" if step > 0 else "lower"
+            out.append(Transition(before, after, Atom(name, ("c",)), episode=str(episode)))
+    return out
+
+
+def test_a_bound_the_walks_never_reached_is_open_by_default_and_closed_by_the_hull() -> None:
+    from cdi_plan.learn import LearnerConfig
+
+    data = _rates(0)
+    seen = max(t.state.fluents[Atom("rate", ("c",))] for t in data if t.action.name == "raise")
+    open_ = OperatorLearner()
+    open_.add_all(data)
+    assert open_.domain().operator("raise").numeric_precondition == ()
+    hull = OperatorLearner(LearnerConfig(unseen_bounds="hull"))
+    hull.add_all(data)
+    raise_ = hull.domain().operator("raise")
+    (cond,) = raise_.numeric_precondition
+    (var,) = raise_.variables
+    assert cond == NumericCondition(Expr.of([((Atom("rate", (var,)),), 1), ((), -seen)]), "<=")
+    # lower has a guard the data shows (rate >= 1): no hull is added to it
+    lower = hull.domain().operator("lower")
+    assert all(c.op == ">=" for c in lower.numeric_precondition)
+    for t in data:  # the hull is sound on the data
+        op = hull.domain().operator(t.action.name)
+        assert op.applicable(t.state, t.action.args)
+
+
+def test_an_operator_that_deletes_its_own_precondition_gets_no_hull() -> None:
+    from cdi_plan.learn import LearnerConfig
+
+    def board(person: str, n: int) -> Transition:
+        before = State(frozenset({Atom("waiting", (person,))}), FluentMap({Atom("onboard"): n}))
+        after = State(frozenset(), FluentMap({Atom("onboard"): n + 1}))
+        return Transition(before, after, Atom("board", (person,)))
+
+    learner = OperatorLearner(LearnerConfig(unseen_bounds="hull"))
+    learner.add_all([board(f"p{i}", i) for i in range(5)])
+    assert learner.domain().operator("board").numeric_precondition == ()
