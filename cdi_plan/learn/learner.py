@@ -32,7 +32,7 @@ from cdi_plan.learn.numeric_rows import NumericModel
 from cdi_plan.learn.report import LearningReport, OperatorReport
 from cdi_plan.learn.shared import SharedObjects, SharedPreconditions
 from cdi_plan.learn.vocabulary import Vocabulary
-from cdi_plan.model import Atom, Transition
+from cdi_plan.model import Atom, Transition, is_variable
 
 __all__ = ["LearnerConfig", "Mode", "OperatorLearner"]
 
@@ -92,7 +92,7 @@ class OperatorLearner:
         self._action_arities: dict[str, int] = {}
         self._index = AtomIndex()
         self._shared = SharedObjects(self.vocabulary.object_types)
-        self._changed: set[str] = set()  # predicates some effects-mode transition changes
+        self._changed: set[str] = set()  # predicates some transition changes
         self._evidence = Evidence()
         self._numeric_cache: dict[int, tuple[tuple[object, ...], NumericModel]] = {}
         self._labelled: dict[str, Accumulator] = {}
@@ -144,6 +144,11 @@ class OperatorLearner:
             self._add_effects(t)
 
     def _observe_states(self, t: Transition) -> None:
+        if t.success:
+            changed = self._changed
+            for atom in t.state.facts ^ t.next_state.facts:
+                if atom.name not in changed:
+                    changed.add(atom.name)
         fresh: dict[str, int] = {}
         for s in (t.state, t.next_state):
             for atom in self.vocabulary.observe(s):
@@ -210,7 +215,6 @@ class OperatorLearner:
             if len(self._effect_cache) < _CACHE_LIMIT:
                 self._effect_cache[key] = cached
         effect, order = cached
-        self._changed.update(a.name for a in added | deleted)
         acc = self._effects.get(effect)
         if acc is None:
             acc = self._new("", len(order))
@@ -316,7 +320,7 @@ class OperatorLearner:
             context = {_rename(a, position) for a in context}
         rename = readable_variables(types)
         params = tuple((rename[f"?{i}"], t) for i, t in enumerate(types))
-        pre = {_rename(a, rename) for a in own | context}
+        pre = {_rename(a, rename) for a in self._one_orientation(own | context)}
         add, delete = acc.effects()
         neg = {
             _rename(a, rename)
@@ -335,6 +339,24 @@ class OperatorLearner:
             numeric_precondition=tuple(c.substitute(rename) for c in numeric.conditions),
             numeric_effect=tuple(e.substitute(rename) for e in numeric.effects),
         )
+
+    def _one_orientation(self, atoms: frozenset[Atom] | set[Atom]) -> set[Atom]:
+        """Drop ``(p ?b ?a)`` next to ``(p ?a ?b)`` when ``p`` is static and symmetric.
+
+        A relation no transition changes and every observed state holds both ways round
+        (``(connected ?from ?to)``, ``(not-eq ?to ?from)``) says the same in either
+        orientation: the one in the parameters' order is kept.
+        """
+        out = set(atoms)
+        for atom in atoms:
+            name, args = atom.name, atom.args
+            if len(args) != 2 or name in self._changed or name in self.vocabulary.asymmetric:
+                continue
+            a, b = args
+            if is_variable(a) and is_variable(b) and int(a[1:]) > int(b[1:]):
+                if Atom(name, (b, a)) in out:
+                    out.discard(atom)
+        return out
 
     def _numeric(self, acc: Accumulator) -> NumericModel:
         """Return the (cached) numeric model of an accumulator."""

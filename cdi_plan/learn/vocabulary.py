@@ -32,6 +32,8 @@ class Vocabulary:
         self._seen_states: set[State] = set()
         self._seen_atoms: set[Atom] = set()  # ground boolean atoms already recorded
         self._seen_fluents: set[Atom] = set()  # ground numeric fluents already recorded
+        self.asymmetric: set[str] = set()
+        """Binary predicates seen with ``(p a b)`` true and ``(p b a)`` false in one state."""
 
     def declare_objects(self, objects: Mapping[str, str]) -> None:
         """Record object types (the most specific type of each object).
@@ -59,8 +61,12 @@ class Vocabulary:
         if state in self._seen_states:
             return []
         fresh: list[Atom] = []
-        seen = self._seen_atoms
-        for atom in state.facts:
+        seen, asymmetric, facts = self._seen_atoms, self.asymmetric, state.facts
+        for atom in facts:
+            if atom.name not in asymmetric and len(atom.args) == 2:
+                a, b = atom.args
+                if Atom(atom.name, (b, a)) not in facts:
+                    asymmetric.add(atom.name)
             if atom not in seen:
                 if atom.name not in self._positions["predicate"]:
                     fresh.append(atom)

@@ -1,4 +1,4 @@
-"""The learner's report names the observations its STRIPS effects cannot reproduce."""
+"""What the learner reports and writes: mispredicted observations, redundant orientations."""
 
 from __future__ import annotations
 
@@ -39,3 +39,31 @@ def test_strips_data_is_explained() -> None:
     learner.add_all(data)
     (op,) = learner.report().operators
     assert op.unexplained == ()
+
+
+def _moves(extra: tuple[str, ...] = ()) -> list[Transition]:
+    adj = ("(adj a b)", "(adj b a)", "(adj b c)", "(adj c b)", *extra)
+    return [
+        Transition(S("(at a)", *adj), S("(at b)", *adj), Atom("move", ("a", "b"))),
+        Transition(S("(at b)", *adj), S("(at c)", *adj), Atom("move", ("b", "c"))),
+        Transition(S("(at c)", *adj), S("(at b)", *adj), Atom("move", ("c", "b"))),
+    ]
+
+
+def test_a_static_symmetric_relation_is_kept_in_one_orientation() -> None:
+    learner = OperatorLearner()
+    learner.add_all(_moves())
+    (op,) = learner.domain().operators
+    x, y = op.variables
+    assert Atom("adj", (x, y)) in op.precondition
+    assert Atom("adj", (y, x)) not in op.precondition
+    for t in _moves():  # still sound
+        assert t.action is not None and op.applicable(t.state, t.action.args)
+
+
+def test_a_relation_seen_one_way_keeps_both_orientations() -> None:
+    learner = OperatorLearner()
+    learner.add_all(_moves(("(adj c d)",)))  # (adj d c) is false: not symmetric
+    (op,) = learner.domain().operators
+    x, y = op.variables
+    assert {Atom("adj", (x, y)), Atom("adj", (y, x))} <= op.precondition
