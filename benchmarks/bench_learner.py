@@ -6,6 +6,11 @@ runs the reader + incremental learner + PDDL output in a fresh process per size 
 transitions/s and peak RSS. Usage::
 
     python benchmarks/bench_learner.py --sizes 1000 10000 100000 1000000
+
+``--wide 2000 8000 ...`` measures instead how the time grows with the atoms per line: 20
+labelled lines whose states hold that many atoms (each line moves one object), learned by
+``cdi-learn-ops`` end to end in a fresh process; ``--checkout DIR`` runs another copy of the
+code side by side (``git archive`` of an older commit), so both columns come from one run.
 """
 
 from __future__ import annotations
@@ -13,6 +18,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
+import os
 import random
 import subprocess
 import sys
@@ -100,11 +106,64 @@ def measure(path: Path) -> tuple[float, int, int]:
     return float(out[0]), int(out[1]), int(out[2])
 
 
+def wide(path: Path, atoms: int, lines: int = 20) -> None:
+    """Write ``lines`` transitions whose states hold ``atoms`` atoms each."""
+    with open(path, "w") as f:
+        for k in range(lines):
+            state = {f"(p o{i})": True for i in range(atoms)}
+            after = dict(state)
+            del after[f"(p o{k})"]
+            after[f"(q o{k})"] = True
+            f.write(json.dumps({"state": state, "next_state": after, "action": f"(a o{k})"}))
+            f.write("\n")
+
+
+def measure_cli(path: Path, checkout: str, timeout: float) -> tuple[float | None, int]:
+    """Return the wall seconds and peak RSS (KB) of ``cdi-learn-ops PATH`` (None: timed out)."""
+    code = (
+        "import resource, sys, time; t = time.perf_counter(); sys.argv[0] = 'cdi-learn-ops'\n"
+        "from cdi_plan.cli.learn_ops import main\n"
+        "try:\n    main()\nexcept SystemExit:\n    pass\n"
+        "print(time.perf_counter() - t, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)"
+    )
+    env = {**os.environ, "PYTHONPATH": checkout}
+    cmd = [sys.executable, "-c", code, str(path), "-o", str(path.with_suffix(".pddl"))]
+    try:
+        out = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return None, 0
+    seconds, rss = out.stdout.split()[-2:]
+    return float(seconds), int(rss)
+
+
+def main_wide(args: argparse.Namespace) -> None:
+    here = str(Path(__file__).resolve().parent.parent)
+    columns = [("this code", here)] + ([("--checkout", args.checkout)] if args.checkout else [])
+    head = " ".join(f"{name + ' s':>14} {'MB':>6}" for name, _ in columns)
+    print(f"{'atoms/line':>10} {head}   (20 lines, cdi-learn-ops end to end, wall clock)")
+    with tempfile.TemporaryDirectory() as tmp:
+        for atoms in args.wide:
+            path = Path(tmp) / f"wide-{atoms}.jsonl"
+            wide(path, atoms)
+            cells = []
+            for _, checkout in columns:
+                seconds, rss = measure_cli(path, checkout, args.timeout)
+                shown = f"> {args.timeout:.0f}" if seconds is None else f"{seconds:.2f}"
+                cells.append(f"{shown:>14} {rss / 1024:>6.0f}")
+            print(f"{atoms:>10} {' '.join(cells)}", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[1000, 10000, 100000])
     parser.add_argument("--blocks", type=int, default=8)
+    parser.add_argument("--wide", type=int, nargs="+", help="atoms per line (see above)")
+    parser.add_argument("--checkout", help="another copy of the code to time side by side")
+    parser.add_argument("--timeout", type=float, default=120.0, help="seconds per run (--wide)")
     args = parser.parse_args()
+    if args.wide:
+        main_wide(args)
+        return
     print(f"blocksworld, {args.blocks} blocks, labelled mode; time includes the JSONL read")
     print(f"{'transitions':>12} {'MB file':>8} {'seconds':>8} {'trans/s':>9} {'peak MB':>8} ops")
     with tempfile.TemporaryDirectory() as tmp:
