@@ -26,8 +26,9 @@ from cdi_plan.learn.codec import AtomIndex
 from cdi_plan.learn.context import Context
 from cdi_plan.learn.lifting import Lifter, variable
 from cdi_plan.learn.numeric_rows import NumericRows
+from cdi_plan.learn.numeric_rows import changed as changed_fluents
 from cdi_plan.learn.shared import SharedPreconditions
-from cdi_plan.model import Atom, FluentMap, Number, State
+from cdi_plan.model import Atom, Number, State
 
 __all__ = ["Accumulator", "Observation"]
 
@@ -132,7 +133,7 @@ class Accumulator:
         self.support += 1
         self.costs.add(cost)
         self.numeric.observe(args, s, s2)
-        changed = _changed_fluents(s.fluents, s2.fluents)
+        changed = changed_fluents(s.fluents, s2.fluents)
         obs = (args, self.index.encode_state(s), self.index.encode_state(s2))
         if obs in self.observations:
             self._add_constants(args, changed)
@@ -322,17 +323,3 @@ class Accumulator:
                 diff = sorted(map(str, wrong))
                 out.append(f"{self.name}{list(args)}: mispredicts {' '.join(diff[:4])}")
         return out
-
-
-def _changed_fluents(pre: FluentMap, post: FluentMap) -> list[Atom]:
-    """Return the fluents whose value (or being known) differs between ``pre`` and ``post``."""
-    changed, known = [], 0
-    for f, v in post.items():
-        before = pre.get(f)
-        if before is not None:
-            known += 1
-        if before != v:
-            changed.append(f)
-    if known != len(pre):  # fluents known before only
-        changed += [f for f in pre if f not in post]
-    return changed

@@ -7,15 +7,22 @@ asked for, and learning classical data never imports the numeric machinery.
 from __future__ import annotations
 
 import random
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 
 from cdi_plan.learn.lifting import Lifter
-from cdi_plan.model import Atom, FluentMap, State
+from cdi_plan.model import Atom, FluentMap, Number, State
 from cdi_plan.numeric import NumericCondition, NumericEffect
 
-__all__ = ["NumericModel", "NumericRows", "Values", "changed_fluents", "common_features"]
+__all__ = [
+    "NumericModel",
+    "NumericRows",
+    "Values",
+    "changed",
+    "changed_fluents",
+    "common_features",
+]
 
 Values = dict[Atom, Fraction]
 
@@ -79,16 +86,22 @@ def changed_fluents(rows: Sequence[tuple[Values, Values]]) -> list[Atom]:
     """Return the lifted fluents whose value differs before and after in some row."""
     out: set[Atom] = set()
     for pre, post in rows:
-        known = 0
-        for f, v in post.items():
-            before = pre.get(f)
-            if before is not None:
-                known += 1
-            if before != v:
-                out.add(f)
-        if known != len(pre):  # fluents known before only
-            out.update(pre.keys() - post.keys())
+        out.update(changed(pre, post))
     return sorted(out)
+
+
+def changed(pre: Mapping[Atom, Number], post: Mapping[Atom, Number]) -> list[Atom]:
+    """Return the fluents whose value (or being known) differs between ``pre`` and ``post``."""
+    out, known = [], 0
+    for f, v in post.items():
+        before = pre.get(f)
+        if before is not None:
+            known += 1
+        if before != v:
+            out.append(f)
+    if known != len(pre):  # fluents known before only
+        out += [f for f in pre if f not in post]
+    return out
 
 
 def common_features(rows: Sequence[tuple[Values, Values]]) -> list[Atom]:

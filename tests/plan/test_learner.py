@@ -11,7 +11,7 @@ from cdi_plan.exceptions import InputError, LearningError
 from cdi_plan.learn import LearnerConfig, OperatorLearner, constrain
 from cdi_plan.model import Atom, State, Transition, parse_atom, parse_lifted_atom
 
-from .random_strips import random_walk
+from .random_strips import random_walk, reproduced
 
 
 def S(*atoms: str) -> State:
@@ -301,18 +301,7 @@ def assert_reproduces(learner: OperatorLearner, data: list[Transition]) -> None:
     ops = learner.domain().operators
     for t in data:
         if t.added or t.deleted:
-            assert any(
-                op.applicable(t.state, args) and op.apply(t.state, args) == t.next_state
-                for op in ops
-                for args in _groundings(op, t)
-            ), t
-
-
-def _groundings(op: Operator, t: Transition):
-    import itertools
-
-    objects = sorted(t.state.objects() | t.next_state.objects())
-    return itertools.product(objects, repeat=len(op.parameters))
+            assert reproduced(ops, t), t
 
 
 @settings(max_examples=30, deadline=None)

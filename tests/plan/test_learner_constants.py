@@ -13,6 +13,8 @@ from cdi_plan.learn import LearnerConfig, OperatorLearner
 from cdi_plan.model import Atom, State, Transition, parse_atom, parse_lifted_atom
 from cdi_plan.pddl_build import domain_to_text
 
+from .random_strips import reproduced
+
 
 def S(*atoms: str) -> State:
     return State(frozenset(parse_atom(a) for a in atoms))
@@ -201,13 +203,8 @@ def test_the_learned_model_with_constants_reproduces_its_training_data(
             op = learner.domain().operator(t.action.name)
             assert op.applicable(t.state, t.action.args), (op, t)
             assert op.apply(t.state, t.action.args) == t.next_state
-        elif t.added or t.deleted:
-            objects = sorted(t.state.objects() | t.next_state.objects())
-            assert any(
-                op.applicable(t.state, args) and op.apply(t.state, args) == t.next_state
-                for op in ops
-                for args in itertools.product(objects, repeat=len(op.parameters))
-            ), t
+        else:
+            assert not (t.added or t.deleted) or reproduced(ops, t), t
 
 
 @settings(max_examples=25, deadline=None)

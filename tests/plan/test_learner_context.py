@@ -12,6 +12,8 @@ from cdi_plan.domain import Operator
 from cdi_plan.learn import LearnerConfig, OperatorLearner
 from cdi_plan.model import Atom, State, Transition, parse_atom, parse_lifted_atom
 
+from .random_strips import random_steps, reproduced
+
 
 def S(*atoms: str) -> State:
     return State(frozenset(parse_atom(a) for a in atoms))
@@ -139,23 +141,8 @@ def _walk(seed: int) -> list[Transition]:
     ground = [Atom("p", (o,)) for o in objects]
     ground += [Atom("q", (a, b)) for a, b in itertools.permutations(objects, 2)]
     ground += [Atom("r", (a, b)) for a, b in itertools.permutations(objects, 2)]
-    out: list[Transition] = []
-    state = State(frozenset(a for a in ground if rng.random() < 0.5))
-    for _ in range(40):
-        options = [
-            (op, args)
-            for op in ops
-            for args in itertools.permutations(objects, 3)
-            if op.applicable(state, args)
-        ]
-        if not options:
-            state = State(frozenset(a for a in ground if rng.random() < 0.5))
-            continue
-        op, args = rng.choice(options)
-        nxt = op.apply(state, args)
-        out.append(Transition(state, nxt))
-        state = nxt
-    return out
+    steps = random_steps(rng, ops, ground, 40, lambda _: itertools.permutations(objects, 3))
+    return [Transition(s, s2) for _, _, s, s2 in steps]
 
 
 @settings(max_examples=40, deadline=None)
@@ -164,14 +151,7 @@ def test_context_operators_reproduce_their_training_data(seed: int, depth: int) 
     data = _walk(seed)
     ops = _learn(data, context_depth=depth).domain().operators
     for t in data:
-        if not (t.added or t.deleted):
-            continue
-        objects = sorted(t.state.objects() | t.next_state.objects())
-        assert any(
-            op.applicable(t.state, args) and op.apply(t.state, args) == t.next_state
-            for op in ops
-            for args in itertools.product(objects, repeat=len(op.parameters))
-        ), t
+        assert not (t.added or t.deleted) or reproduced(ops, t), t
 
 
 @settings(max_examples=20, deadline=None)
