@@ -23,10 +23,16 @@ The binding found for an observation satisfies every candidate kept then, and ca
 only ever dropped afterwards, so the operator with its context stays applicable in every training
 pre-state: soundness does not depend on the search finding the best binding (that only decides
 how much is kept). Only variables that constrain something are given to the operator
-(:meth:`Context.preconditions`): one with an atom whose predicate some transition changes, or
-one that ties two other terms together (logistics' city, ``(in-city ?from ?c)`` and
-``(in-city ?to ?c)``); a variable that only says "some waypoint is visible from ``?to``" would add
-groundings and nothing else.
+(:meth:`Context.preconditions`): one with an atom whose predicate some transition changes, one
+that ties two other terms together (logistics' city, ``(in-city ?from ?c)`` and
+``(in-city ?to ?c)``), or one in two relations of different names (the tap where the agent
+loads, ``x(?a) = x(?t)`` and ``y(?a) = y(?t)``); a variable that only says "some waypoint is
+visible from ``?to``", or "some plant is in the agent's column", would add groundings and
+nothing else.
+
+Numeric relations count too: an effect object and another object with equal values of one
+function of one argument (coordinates, levels) stand in the pseudo-relation ``(==x a t)``
+(:func:`_equal_values`), written out as ``(= (x ?a) (x ?t))``.
 """
 
 from __future__ import annotations
@@ -35,9 +41,10 @@ from collections.abc import Callable, Iterable, Sequence
 from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, field
 
-from cdi_plan.model import Atom, State, is_variable
+from cdi_plan.model import Atom, Number, State, is_variable
+from cdi_plan.numeric import Expr, NumericCondition
 
-__all__ = ["Context"]
+__all__ = ["EQUAL", "Context", "equality_condition", "is_equality"]
 
 _NODES = 4000
 """Search nodes per observation before the best binding found so far is taken."""
@@ -69,6 +76,7 @@ class Context:
         """Generalise over one pre-state, the effect's objects being ``args``."""
         fixed = {f"?{i}": o for i, o in enumerate(args)}
         consts = set(constants)
+        s = State(s.facts | _equal_values(args, s), s.fluents) if s.fluents else s
         if self.atoms is None:
             self._propose(fixed, s, consts)
             return
@@ -114,7 +122,9 @@ class Context:
             others = {t for a in mine for t in a.args if t != v}
             if len(objs) == 1 and all(_ground(a, {v: next(iter(objs))}) in own for a in mine):
                 continue
-            if any(dynamic(a.name) for a in mine) or len(others) >= 2:
+            names = {a.name for a in mine}
+            moving = any(dynamic(a.name) for a in mine if not is_equality(a))
+            if moving or len(others) >= 2 or len(names) >= 2:
                 keep.add(v)
         atoms = {
             a
@@ -122,6 +132,42 @@ class Context:
             if all(t in keep or not is_variable(t) or int(t[1:]) < self.arity for t in a.args)
         }
         return sorted(keep, key=lambda v: int(v[1:])), atoms
+
+
+EQUAL = "\x00=="
+"""Prefix of the pseudo-atoms ``(==x a t)``: ``x(a) = x(t)`` in the pre-state."""
+
+
+def is_equality(atom: Atom) -> bool:
+    """Return whether ``atom`` stands for equal values of one function (:func:`_equal_values`)."""
+    return atom.name.startswith(EQUAL)
+
+
+def equality_condition(atom: Atom) -> NumericCondition:
+    """Return ``f(a) - f(b) = 0`` for the pseudo-atom ``(==f a b)``."""
+    name = atom.name[len(EQUAL) :]
+    a, b = atom.args
+    return NumericCondition(Expr.of([((Atom(name, (a,)),), 1), ((Atom(name, (b,)),), -1)]), "=")
+
+
+def _equal_values(args: Sequence[str], s: State) -> frozenset[Atom]:
+    """Return ``(==f a o)`` for each effect object ``a`` and object ``o`` with ``f(a) = f(o)``.
+
+    Numeric relations to other objects are context too: a load happens where the agent's
+    coordinates equal the tap's (``(= (x ?a) (x ?t))``), and the tap changes in no effect.
+    Only functions of one argument are compared (coordinates, levels).
+    """
+    mine = set(args)
+    by_value: dict[tuple[str, Number], list[str]] = {}
+    for f, v in s.fluents.items():
+        if len(f.args) == 1:
+            by_value.setdefault((f.name, v), []).append(f.args[0])
+    out: set[Atom] = set()
+    for (name, _), objects in by_value.items():
+        if len(objects) > 1 and mine.intersection(objects):
+            for a in mine.intersection(objects):
+                out.update(Atom(EQUAL + name, (a, o)) for o in objects if o not in mine)
+    return frozenset(out)
 
 
 def _nearby(

@@ -24,7 +24,7 @@ from cdi_plan.exceptions import InputError
 from cdi_plan.learn.accumulators import Accumulator
 from cdi_plan.learn.codec import AtomIndex
 from cdi_plan.learn.constraints import constrain
-from cdi_plan.learn.context import Context
+from cdi_plan.learn.context import Context, equality_condition, is_equality
 from cdi_plan.learn.evidence import Evidence
 from cdi_plan.learn.lifting import CanonicalEffect, canonical_effect, numeric_changes
 from cdi_plan.learn.naming import effect_names, readable_variables
@@ -320,6 +320,8 @@ class OperatorLearner:
             context = {_rename(a, position) for a in context}
         rename = readable_variables(types)
         params = tuple((rename[f"?{i}"], t) for i, t in enumerate(types))
+        equal = tuple(equality_condition(a).substitute(rename) for a in context if is_equality(a))
+        context = {a for a in context if not is_equality(a)}
         pre = {_rename(a, rename) for a in self._one_orientation(own | context)}
         add, delete = acc.effects()
         neg = {
@@ -336,7 +338,7 @@ class OperatorLearner:
             frozenset(_rename(a, rename) for a in add),
             frozenset(_rename(a, rename) for a in delete),
             acc.costs.minimum,
-            numeric_precondition=tuple(c.substitute(rename) for c in numeric.conditions),
+            numeric_precondition=tuple(c.substitute(rename) for c in numeric.conditions) + equal,
             numeric_effect=tuple(e.substitute(rename) for e in numeric.effects),
         )
 

@@ -165,3 +165,31 @@ def test_batch_and_incremental_context_learning_agree(seed: int) -> None:
         parts.add(t)
         parts.domain()
     assert parts.domain() == whole
+
+
+def test_an_object_whose_coordinates_the_agent_shares_is_a_context_parameter() -> None:
+    from cdi_plan.numeric import Expr, NumericCondition
+
+    from .test_learner_guards import watering_walk
+
+    data = [Transition(t.state, t.next_state) for t in watering_walk(0)]
+    learner = OperatorLearner(LearnerConfig(mode="effects"))
+    learner.declare_objects({"a": "agent", "tap": "tap", **{f"p{i}": "plant" for i in range(3)}})
+    learner.add_all(data)
+    (load,) = [op for op in learner.domain().operators if op.name.startswith("increase-carrying")]
+    assert [t for _, t in load.parameters] == ["agent", "tap"]  # the tap changes in no effect
+    agent, tap = load.variables
+
+    def same(axis: str) -> NumericCondition:
+        return NumericCondition(
+            Expr.of([((Atom(axis, (agent,)),), 1), ((Atom(axis, (tap,)),), -1)]), "="
+        )
+
+    conditions = {(c.expr, c.op) for c in load.numeric_precondition}
+    for axis in ("x", "y"):
+        c = same(axis)
+        assert (c.expr, "=") in conditions or (-c.expr, "=") in conditions, conditions
+    for t in data:  # still every training transition
+        assert not (t.added or t.deleted or t.state != t.next_state) or reproduced(
+            learner.domain().operators, t
+        )
