@@ -126,8 +126,8 @@ DOMAINS: dict[str, Spec] = {
         _each("width height num_floor num_stones seed", (6, 6, 12, 2, 101), (6, 6, 14, 2, 102)),
     ),
     "tidybot": _c(
-        _each("world_size num_tables cupboard_size", (4, 1, 2), (5, 1, 2)),
-        _each("world_size num_tables cupboard_size seed", (6, 2, 2, 101), (6, 2, 3, 102)),
+        _each("world_size num_tables cupboard_size", (4, 1, 3), (5, 1, 3)),
+        _each("world_size num_tables cupboard_size seed", (6, 2, 3, 101), (6, 2, 3, 102)),
     ),
     "mystery": _c(
         _each(
@@ -198,16 +198,16 @@ DOMAINS: dict[str, Spec] = {
         _each("num_counters", (4,), (6,), seeded=False),
     ),
     "factory_robot": _n(
-        _each("num_robots num_stations workload max_temp", (1, 3, 10, 20), (2, 3, 15, 20)),
+        _each("num_robots num_stations workload max_temp", (1, 3, 10, 20), (2, 4, 15, 20)),
         _each(
             "num_robots num_stations workload max_temp seed",
-            (2, 3, 30, 30, 101),
-            (2, 4, 40, 30, 102),
+            (2, 4, 30, 30, 101),
+            (2, 5, 40, 30, 102),
         ),
     ),
     "forestfire": _n(
-        _each("width height", (3, 3), (4, 3)),
-        _each("width height seed", (4, 4, 101), (5, 4, 102)),
+        _each("width height", (3, 3), (5, 3)),
+        _each("width height seed", (5, 4, 101), (5, 5, 102)),
     ),
     "markettrader": _n(
         _each("num_markets", (2,), (3,)), _each("num_markets seed", (3, 101), (4, 102))
@@ -436,7 +436,7 @@ def print_tables(rows: list[dict[str, Any]]) -> None:
                 if who not in row:
                     continue
                 print(_line(row, who, kind))
-        _summary(mine)
+        _summary(mine, kind)
     effects = [r for r in rows if "effects" in r]
     if effects:
         print("\n### effects mode: imagined plans checked step by step in the true domain\n")
@@ -475,20 +475,29 @@ def _line(row: dict[str, Any], who: str, kind: str) -> str:
     )
 
 
-def _summary(rows: list[dict[str, Any]]) -> None:
+def _summary(rows: list[dict[str, Any]], kind: str) -> None:
+    """Print the mean P/R, the valid plans against the ceiling, the invalid ones, the mean time."""
     for who in ("cdi", "sam", "nsam"):
         mine = [r for r in rows if who in r and "syntax" in r[who]]
         if not mine:
             continue
-        ps = [r[who]["syntax"]["all"][0] for r in mine]
-        rs = [r[who]["syntax"]["all"][1] for r in mine]
+        cells = [_mean_pr([r[who]["syntax"]["all"] for r in mine])]
+        if kind == "numeric":
+            cells += [_mean_pr([r[who]["syntax"][c] for r in mine]) for c in ("num_pre", "num_eff")]
         valid = sum(_solving(r[who])[0] for r in mine)
         invalid = sum(_solving(r[who])[1] for r in mine)
         ceiling = sum(_solving(r["true"])[0] for r in mine)
+        times = [float(t) for r in mine if (t := _time(who, r[who])) != "-"]
+        mean_time = f"{sum(times) / len(times):.2f}" if times else "-"
         print(
-            f"| **mean / sum** | {_LABEL[who]} | {sum(ps) / len(ps):.2f}/{sum(rs) / len(rs):.2f} "
-            f"over {len(mine)} domains | | | {valid} of ceiling {ceiling} | {invalid} | | |"
+            f"| **all** | {_LABEL[who]} | {' | '.join(cells)} | {valid} (ceiling {ceiling}) | "
+            f"{invalid} | {mean_time} | {len(mine)} domains |"
         )
+
+
+def _mean_pr(pairs: list[list[float]]) -> str:
+    precision = sum(p for p, _ in pairs) / len(pairs)
+    return f"{precision:.2f}/{sum(r for _, r in pairs) / len(pairs):.2f}"
 
 
 def _effects_line(row: dict[str, Any]) -> str:

@@ -19,7 +19,7 @@ from dataclasses import dataclass, replace
 from fractions import Fraction
 from typing import Literal
 
-from cdi_plan.domain import OBJECT, Domain, Operator
+from cdi_plan.domain import OBJECT, Domain, Operator, Signature
 from cdi_plan.exceptions import InputError
 from cdi_plan.learn.accumulators import Accumulator
 from cdi_plan.learn.codec import AtomIndex
@@ -253,8 +253,8 @@ class OperatorLearner:
         ops = self._operators()
         domain = Domain(
             self.config.domain_name,
-            predicates=self.vocabulary.predicates(),
-            functions=self.vocabulary.functions(),
+            predicates=_untyped(self.vocabulary.predicates()),
+            functions=_untyped(self.vocabulary.functions()),
             operators=tuple(op for op, _ in ops),
         )
         for action in sorted(self._failures):
@@ -441,6 +441,17 @@ def _check_defined(t: Transition) -> None:
                 f"{fluent} is defined before {t.action} but undefined after: a numeric effect "
                 "cannot undefine a fluent; give its value in 'next_state'"
             )
+
+
+def _untyped(signatures: tuple[Signature, ...]) -> tuple[Signature, ...]:
+    """Return the signatures with every argument of the root type.
+
+    The types an argument position held in the data are no bound on the problems to come:
+    barman's walks only ever put ingredients in shots, and a test goal
+    ``(contains shot2 cocktail1)`` would not even parse with ``(contains ?s - shot
+    ?i - ingredient)``. The operators' parameters keep their types.
+    """
+    return tuple(Signature(s.name, (OBJECT,) * s.arity) for s in signatures)
 
 
 def _source(acc: Accumulator, labelled: dict[str, Accumulator]) -> str:
