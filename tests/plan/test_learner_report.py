@@ -67,3 +67,18 @@ def test_a_relation_seen_one_way_keeps_both_orientations() -> None:
     (op,) = learner.domain().operators
     x, y = op.variables
     assert {Atom("adj", (x, y)), Atom("adj", (y, x))} <= op.precondition
+
+
+def test_predicate_arguments_take_any_object_but_parameters_keep_their_types() -> None:
+    # only ingredients were ever poured into the shot; a later goal may hold a cocktail
+    data = [
+        Transition(S("(empty s1)"), S("(contains s1 gin)"), Atom("pour", ("gin", "s1"))),
+        Transition(S("(empty s2)"), S("(contains s2 rum)"), Atom("pour", ("rum", "s2"))),
+    ]
+    learner = OperatorLearner()
+    learner.declare_objects({"s1": "shot", "s2": "shot", "gin": "ingredient", "rum": "ingredient"})
+    learner.add_all(data)
+    domain = learner.domain()
+    (contains,) = [p for p in domain.predicates if p.name == "contains"]
+    assert contains.types == ("object", "object")
+    assert [t for _, t in domain.operator("pour").parameters] == ["ingredient", "shot"]
