@@ -56,15 +56,18 @@ def realise(learned: Path, true: Path, problem: Path, timeout: float) -> Realisa
     if plan is None:
         return Realisation(status.value, message=message, seconds=time.perf_counter() - start)
     steps = list(plan.actions)
-    predicted, known = _predicted(imagined, steps)
-    done, why = _follow(_ProblemSim(true, problem), predicted, known)
+    try:
+        predicted, known = _predicted(imagined, steps)
+        done, why = _follow(_ProblemSim(true, problem), predicted, known)
+    except Exception as e:  # a simulator refusing the learned (or the true) problem
+        return Realisation("error", len(steps), message=f"{type(e).__name__}: {str(e)[:120]}")
     status_text = "realisable" if done == len(steps) else "unrealisable"
     return Realisation(status_text, len(steps), done, why, time.perf_counter() - start)
 
 
 def _predicted(problem: Any, steps: list[Any]) -> tuple[list[dict[str, Any]], set[str]]:
     """Return the learned domain's states along the plan (snapshots) and every atom it has."""
-    sim = UPSequentialSimulator(problem)
+    sim = UPSequentialSimulator(problem, error_on_failed_checks=False)
     keys = _fluent_keys(problem, "<learned>")
     state = sim.get_initial_state()
     out = [_snapshot(state, keys)]
