@@ -8,9 +8,11 @@ transitions/s and peak RSS. Usage::
     python benchmarks/bench_learner.py --sizes 1000 10000 100000 1000000
 
 ``--wide 2000 8000 ...`` measures instead how the time grows with the atoms per line: 20
-labelled lines whose states hold that many atoms (each line moves one object), learned by
-``cdi-learn-ops`` end to end in a fresh process; ``--checkout DIR`` runs another copy of the
-code side by side (``git archive`` of an older commit), so both columns come from one run.
+lines whose states hold that many atoms, learned by ``cdi-learn-ops`` end to end in a fresh
+process (CPU and wall seconds, peak RSS); ``--shape static`` (labelled lines that each move one
+object) or ``moving`` (unlabelled lines in which every atom changes: one effect over all the
+objects); ``--checkout DIR`` runs another copy of the code side by side (``git archive`` of an
+older commit), so both columns come from one run.
 """
 
 from __future__ import annotations
@@ -106,50 +108,68 @@ def measure(path: Path) -> tuple[float, int, int]:
     return float(out[0]), int(out[1]), int(out[2])
 
 
-def wide(path: Path, atoms: int, lines: int = 20) -> None:
-    """Write ``lines`` transitions whose states hold ``atoms`` atoms each."""
+def wide(path: Path, atoms: int, lines: int = 20, moving: bool = False) -> None:
+    """Write ``lines`` transitions whose states hold ``atoms`` atoms each.
+
+    Each line moves one object (``static``); with ``moving``, every atom of a line changes
+    and the line has no action (effects mode: an effect over ``atoms`` objects).
+    """
     with open(path, "w") as f:
         for k in range(lines):
-            state = {f"(p o{i})": True for i in range(atoms)}
-            after = dict(state)
-            del after[f"(p o{k})"]
-            after[f"(q o{k})"] = True
-            f.write(json.dumps({"state": state, "next_state": after, "action": f"(a o{k})"}))
-            f.write("\n")
+            if moving:
+                state = {f"(p o{i} o{(i + k) % atoms})": True for i in range(atoms)}
+                after = {f"(q o{i} o{(i + k) % atoms})": True for i in range(atoms)}
+                record: dict[str, object] = {"state": state, "next_state": after}
+            else:
+                state = {f"(p o{i})": True for i in range(atoms)}
+                after = dict(state)
+                del after[f"(p o{k})"]
+                after[f"(q o{k})"] = True
+                record = {"state": state, "next_state": after, "action": f"(a o{k})"}
+            f.write(json.dumps(record) + "\n")
 
 
-def measure_cli(path: Path, checkout: str, timeout: float) -> tuple[float | None, int]:
-    """Return the wall seconds and peak RSS (KB) of ``cdi-learn-ops PATH`` (None: timed out)."""
+def measure_cli(path: Path, checkout: str, timeout: float) -> tuple[float | None, float, int]:
+    """Return the wall and CPU seconds and peak RSS (KB) of ``cdi-learn-ops PATH``.
+
+    The wall time is ``None`` when the run was stopped at ``timeout``.
+    """
     code = (
         "import resource, sys, time; t = time.perf_counter(); sys.argv[0] = 'cdi-learn-ops'\n"
         "from cdi_plan.cli.learn_ops import main\n"
         "try:\n    main()\nexcept SystemExit:\n    pass\n"
-        "print(time.perf_counter() - t, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)"
+        "u = resource.getrusage(resource.RUSAGE_SELF)\n"
+        "print(time.perf_counter() - t, u.ru_utime + u.ru_stime, u.ru_maxrss)"
     )
     env = {**os.environ, "PYTHONPATH": checkout}
     cmd = [sys.executable, "-c", code, str(path), "-o", str(path.with_suffix(".pddl"))]
     try:
-        out = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout)
+        # from the data's folder: ``python -c`` puts the working folder first on sys.path,
+        # which would shadow ``checkout`` when run from a repository root
+        out = subprocess.run(
+            cmd, capture_output=True, text=True, env=env, timeout=timeout, cwd=path.parent
+        )
     except subprocess.TimeoutExpired:
-        return None, 0
-    seconds, rss = out.stdout.split()[-2:]
-    return float(seconds), int(rss)
+        return None, timeout, 0
+    wall, cpu, rss = out.stdout.split()[-3:]
+    return float(wall), float(cpu), int(rss)
 
 
 def main_wide(args: argparse.Namespace) -> None:
     here = str(Path(__file__).resolve().parent.parent)
     columns = [("this code", here)] + ([("--checkout", args.checkout)] if args.checkout else [])
-    head = " ".join(f"{name + ' s':>14} {'MB':>6}" for name, _ in columns)
-    print(f"{'atoms/line':>10} {head}   (20 lines, cdi-learn-ops end to end, wall clock)")
+    head = " ".join(f"{name + ' CPU s':>16} {'wall s':>7} {'MB':>5}" for name, _ in columns)
+    print(f"{'atoms/line':>10} {head}   (20 lines, {args.shape}, cdi-learn-ops end to end)")
     with tempfile.TemporaryDirectory() as tmp:
         for atoms in args.wide:
             path = Path(tmp) / f"wide-{atoms}.jsonl"
-            wide(path, atoms)
+            wide(path, atoms, moving=args.shape == "moving")
             cells = []
             for _, checkout in columns:
-                seconds, rss = measure_cli(path, checkout, args.timeout)
-                shown = f"> {args.timeout:.0f}" if seconds is None else f"{seconds:.2f}"
-                cells.append(f"{shown:>14} {rss / 1024:>6.0f}")
+                wall, cpu, rss = measure_cli(path, checkout, args.timeout)
+                shown = f"> {args.timeout:.0f}" if wall is None else f"{cpu:.2f}"
+                walls = "-" if wall is None else f"{wall:.2f}"
+                cells.append(f"{shown:>16} {walls:>7} {rss / 1024:>5.0f}")
             print(f"{atoms:>10} {' '.join(cells)}", flush=True)
 
 
@@ -160,6 +180,9 @@ def main() -> None:
     parser.add_argument("--wide", type=int, nargs="+", help="atoms per line (see above)")
     parser.add_argument("--checkout", help="another copy of the code to time side by side")
     parser.add_argument("--timeout", type=float, default=120.0, help="seconds per run (--wide)")
+    parser.add_argument(
+        "--shape", choices=["static", "moving"], default="static", help="lines of --wide"
+    )
     args = parser.parse_args()
     if args.wide:
         main_wide(args)

@@ -151,7 +151,8 @@ class Accumulator:
         """Make the non-argument objects of changed atoms constants; recompute if there are new."""
         if self.all_constants:
             return False
-        missing = {o for a in changed for o in a.args if o not in args} - self.constants
+        bound = set(args)  # a set: an effect of thousands of objects has thousands of arguments
+        missing = {o for a in changed for o in a.args if o not in bound} - self.constants
         if not missing:
             return False
         self.constants |= missing

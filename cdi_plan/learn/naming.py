@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Sequence
 
 from cdi_plan.domain import OBJECT
@@ -17,7 +18,7 @@ def readable_variables(types: Sequence[str]) -> dict[str, str]:
     gives ``?o``.
     """
     stems = ["o" if t == OBJECT else t for t in types]
-    counts = {s: stems.count(s) for s in stems}
+    counts = Counter(stems)
     seen: dict[str, int] = {}
     out: dict[str, str] = {}
     for i, stem in enumerate(stems):
@@ -51,9 +52,10 @@ def _numeric_word(name: str) -> str:
 def effect_names(effects: Sequence[CanonicalEffect]) -> list[str]:
     """Name each effect; effects that share a name get suffixes ``-2``, ``-3`` in order."""
     names = [effect_name(e) for e in effects]
+    total = Counter(names)
     counts: dict[str, int] = {}
     out = []
     for name in names:
         counts[name] = counts.get(name, 0) + 1
-        out.append(name if names.count(name) == 1 else f"{name}-{counts[name]}")
+        out.append(name if total[name] == 1 else f"{name}-{counts[name]}")
     return out
