@@ -264,6 +264,11 @@ class OperatorLearner:
         for op in domain.operators:
             for c in op.constants():
                 constants.setdefault(c, self.vocabulary.type_of(c))
+        if self.config.constants and self._shared.several_problems():
+            # every problem has them: a problem written for the true domain may use one
+            # without declaring it (woodworking's colourfragments, a constant there)
+            for c in sorted(self._shared.objects):
+                constants.setdefault(c, self.vocabulary.type_of(c))
         types = tuple((t, OBJECT) for t in sorted(self.vocabulary.types()))
         return Domain(
             domain.name,
@@ -322,7 +327,8 @@ class OperatorLearner:
         params = tuple((rename[f"?{i}"], t) for i, t in enumerate(types))
         equal = tuple(equality_condition(a).substitute(rename) for a in context if is_equality(a))
         context = {a for a in context if not is_equality(a)}
-        pre = {_rename(a, rename) for a in self._one_orientation(own | context)}
+        informative = self._informative(own | context)
+        pre = {_rename(a, rename) for a in self._one_orientation(informative)}
         add, delete = acc.effects()
         neg = {
             _rename(a, rename)
@@ -341,6 +347,16 @@ class OperatorLearner:
             numeric_precondition=tuple(c.substitute(rename) for c in numeric.conditions) + equal,
             numeric_effect=tuple(e.substitute(rename) for e in numeric.effects),
         )
+
+    def _informative(self, atoms: frozenset[Atom] | set[Atom]) -> set[Atom]:
+        """Drop the ground atoms over objects that were true in every state seen: they say nothing.
+
+        (Woodworking's ``(grind-treatment-change untreated untreated)``, a fact of every
+        problem, next to the preconditions that name ``untreated`` as a constant.) Nullary
+        atoms stay: ``(light_on)`` may be the very thing a novelty changes.
+        """
+        always = self.vocabulary.always or frozenset()
+        return {a for a in atoms if not a.args or a not in always}
 
     def _one_orientation(self, atoms: frozenset[Atom] | set[Atom]) -> set[Atom]:
         """Drop ``(p ?b ?a)`` next to ``(p ?a ?b)`` when ``p`` is static and symmetric.

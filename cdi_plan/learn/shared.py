@@ -85,6 +85,10 @@ class SharedObjects:
         known |= new
         self._grow({o for o in new if all(o in objs for objs in self._episodes.values())})
 
+    def several_problems(self) -> bool:
+        """Return whether the episodes seen come from problems with different objects."""
+        return any(objs != self.objects for objs in self._episodes.values())
+
     def _grow(self, objects: set[str]) -> None:
         if not objects <= self.objects:
             self.objects |= objects

@@ -34,6 +34,8 @@ class Vocabulary:
         self._seen_fluents: set[Atom] = set()  # ground numeric fluents already recorded
         self.asymmetric: set[str] = set()
         """Binary predicates seen with ``(p a b)`` true and ``(p b a)`` false in one state."""
+        self.always: frozenset[Atom] | None = None
+        """The atoms true in every state seen (``None`` before the first)."""
 
     def declare_objects(self, objects: Mapping[str, str]) -> None:
         """Record object types (the most specific type of each object).
@@ -62,6 +64,7 @@ class Vocabulary:
             return []
         fresh: list[Atom] = []
         seen, asymmetric, facts = self._seen_atoms, self.asymmetric, state.facts
+        self.always = facts if self.always is None else self.always & facts
         for atom in facts:
             if atom.name not in asymmetric and len(atom.args) == 2:
                 a, b = atom.args

@@ -58,7 +58,19 @@ def test_a_fact_about_an_object_of_every_problem_is_a_precondition_over_a_consta
     (op,) = domain.operators
     assert op.precondition == {A("(at ?tray kitchen)"), A("(at_kitchen_sandwich ?sandwich)")}
     assert ("kitchen", "place") in domain.constants
-    assert "(:constants kitchen - place)" in domain_to_text(domain)
+    constants = domain_to_text(domain).split("(:constants", 1)[1].split(")", 1)[0]
+    assert "kitchen" in constants.split("- place")[0]
+
+
+def test_every_object_of_every_problem_is_declared_a_constant() -> None:
+    # a problem written for the true domain may use one without declaring it (table1 here,
+    # which no learned precondition names); objects of one problem only are not constants
+    domain = _learner(DATA, PROBLEMS).domain()
+    names = dict(domain.constants)
+    assert names["table1"] == "place" and names["table2"] == "place"
+    assert "t1" not in names and "t2" not in names
+    single = _learner(DATA[1:], PROBLEMS).domain()  # one problem: no shared objects to declare
+    assert dict(single.constants) == {"kitchen": "place"}
 
 
 def test_constants_can_be_turned_off() -> None:

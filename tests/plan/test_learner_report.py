@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 from cdi_plan.learn import OperatorLearner
-from cdi_plan.model import Atom, State, Transition, parse_atom
+from cdi_plan.model import Atom, State, Transition, parse_atom, parse_lifted_atom
 
 
 def S(*atoms: str) -> State:
     return State(frozenset(parse_atom(a) for a in atoms))
+
+
+def A(text: str) -> Atom:
+    return parse_lifted_atom(text)
 
 
 def test_a_conditional_effect_is_reported_as_mispredicted() -> None:
@@ -82,3 +86,17 @@ def test_predicate_arguments_take_any_object_but_parameters_keep_their_types() -
     (contains,) = [p for p in domain.predicates if p.name == "contains"]
     assert contains.types == ("object", "object")
     assert [t for _, t in domain.operator("pour").parameters] == ["ingredient", "shot"]
+
+
+def test_a_ground_fact_of_every_state_is_no_precondition() -> None:
+    # (change untreated untreated) holds everywhere; (treatment ?p untreated) is an effect
+    facts = ("(change untreated untreated)",)
+    data = [
+        Transition(S("(raw p1)", *facts), S("(treatment p1 untreated)", *facts), A("(cut p1)")),
+        Transition(S("(raw p2)", *facts), S("(treatment p2 untreated)", *facts), A("(cut p2)")),
+    ]
+    learner = OperatorLearner()
+    learner.add_all(data)
+    (op,) = learner.domain().operators
+    assert op.precondition == {A("(raw ?o)")}
+    assert A("(treatment ?o untreated)") in op.add
