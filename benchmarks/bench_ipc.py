@@ -30,6 +30,7 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
+import re
 import subprocess
 import sys
 import time
@@ -339,11 +340,31 @@ def learn_effects(jsonl: Path, out: Path) -> dict[str, Any]:
 def learn_sam(probe: str, true: Path, jsonl: Path, work: Path, timeout: float) -> dict[str, Any]:
     """Learn with SAM in its venv; its learner call's wall clock (``learn_s``)."""
     trajectories, _ = jsonl_to_trajectories(jsonl, work / "trajectories")
+    raw = work / "sam.raw.pddl"
+    partial = work / "domain.sam.pddl"  # pddl-plus-parser rejects "(total-cost) - number"
+    partial.write_text(_NUMBER.sub(")", true.read_text(encoding="utf-8")), encoding="utf-8")
     try:
-        info = _learn_sam(probe, "sam", true, trajectories, work / "sam.pddl", timeout)
+        info = _learn_sam(probe, "sam", partial, trajectories, raw, timeout)
     except (RuntimeError, subprocess.TimeoutExpired) as e:
         return {"error": str(e)[:300]}
+    (work / "sam.pddl").write_text(_respelt(raw.read_text(encoding="utf-8")), encoding="utf-8")
     return {"learn_s": info["learn_s"], "parse_s": info["parse_s"], "info": info}
+
+
+_NUMBER = re.compile(r"\)\s*-\s*number\b", re.IGNORECASE)
+_OBJECT_TYPE = re.compile(r"\(:types\s+object\s*\)", re.IGNORECASE)
+_OBJECT_TAG = re.compile(r"\s-\s+object\b", re.IGNORECASE)
+
+
+def _respelt(text: str) -> str:
+    """Return SAM's untyped domain without ``(:types object)`` and ``- object`` (same meaning).
+
+    pddl-plus-parser declares the root type of an untyped domain, which the ``pddl`` reader
+    behind ``cdi_plan.evaluate`` and the solving check rejects as a keyword.
+    """
+    if not _OBJECT_TYPE.search(text):
+        return text
+    return _OBJECT_TAG.sub("", _OBJECT_TYPE.sub("", text))
 
 
 def bench_domain(args: argparse.Namespace, name: str) -> dict[str, Any]:
