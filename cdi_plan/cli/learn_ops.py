@@ -38,6 +38,12 @@ _PROGRESS_MIN_BYTES = 1 << 20
     "--negative-preconditions", is_flag=True, help="Also learn atoms false in every pre-state."
 )
 @click.option(
+    "--negative-guards/--no-negative-guards",
+    default=True,
+    show_default=True,
+    help="Learn the negative preconditions the data shows matter (see docs/learning.md).",
+)
+@click.option(
     "--numeric-preconditions",
     type=click.Choice(["general", "safe"]),
     default="general",
@@ -80,6 +86,7 @@ def main(
     mode: str,
     report: str | None,
     negative_preconditions: bool,
+    negative_guards: bool,
     numeric_preconditions: str,
     min_evidence: float,
     unseen_bounds: str,
@@ -97,6 +104,7 @@ def main(
         context_depth=context_depth,
         constants=constants,
         unseen_bounds=unseen_bounds,  # type: ignore[arg-type]
+        negative_guards=negative_guards,
     )
     with reporting_errors():
         learner = OperatorLearner(config)

@@ -10,6 +10,7 @@ needs it.
 from __future__ import annotations
 
 import itertools
+import math
 import random
 from collections.abc import Collection, Mapping
 from dataclasses import dataclass, field
@@ -24,6 +25,10 @@ if TYPE_CHECKING:
     from cdi_plan.learn.accumulators import Accumulator
 
 __all__ = ["Evidence"]
+
+_GROUNDING_BUDGET = 300_000
+"""Checks (groundings of an operator's positive preconditions, times the candidates that can
+be true there) spent on its negative guards: the samples beyond are not looked at."""
 
 _Index = Mapping[str, Collection[tuple[str, ...]]]
 """Atom arguments by name: a list for facts, a dict (arguments to float value) for fluents."""
@@ -90,8 +95,6 @@ class Evidence:
         :param operator: an id of the operator (accumulator) the transition was learned by.
         """
         pre, post = t.state.fluents, t.next_state.fluents
-        if not pre and not post:
-            return
         if pre != post:
             self._changes(pre, post)
         self.seen += 1
@@ -176,6 +179,57 @@ class Evidence:
                         values.append(row)
                         executed.append(mine and sample.args == tuple(map(get, order)))
         return np.array(values, dtype=float).reshape(len(values), len(features)), executed
+
+    def negative_guards(
+        self, acc: Accumulator, candidates: frozenset[Atom], need: float
+    ) -> frozenset[Atom]:
+        """Return the negative preconditions among ``candidates`` that the data shows matter.
+
+        As for numeric bounds (:mod:`cdi_plan.learn.numeric`): of the sampled groundings that
+        satisfy the operator's positive preconditions, ``n_in`` have the candidate false (``e``
+        of them executed) and ``n_out`` true (none executed, since the candidate was false in
+        every pre-state); were it no precondition, about ``n_out * (e - 1) / n_in`` executions
+        would have had it true. That is its evidence; ``ln K`` more is asked of one of ``K``
+        candidates. A candidate implied by the positive preconditions (``(not (holding ?b))``
+        next to ``(handempty)``) is never true where they hold: no evidence, not kept.
+        """
+        if not candidates:
+            return frozenset()
+        pre = sorted(acc.precondition())
+        order = tuple(f"?{i}" for i in range(acc.arity))
+        by_name: dict[str, list[Atom]] = {}
+        for c in candidates:
+            by_name.setdefault(c.name, []).append(c)
+        shapes: dict[frozenset[str], list[int]] = {}  # bound variables -> [groundings, executed]
+        true: dict[Atom, int] = dict.fromkeys(candidates, 0)
+        pooled = {id(x) for x in self.pool}
+        samples = [*self.pool, *(x for x in self.own.get(id(acc), ()) if id(x) not in pooled)]
+        budget = _GROUNDING_BUDGET
+        for sample in samples:
+            facts, _ = sample.indexes()
+            bindings = _bindings(pre, facts, {})
+            present = [c for name, cs in by_name.items() if name in facts for c in cs]
+            budget -= len(bindings) * (1 + len(present))
+            if budget < 0:
+                break
+            mine = sample.operator == id(acc)
+            for binding in bindings:
+                counts = shapes.setdefault(frozenset(binding), [0, 0])
+                counts[0] += 1
+                counts[1] += mine and sample.args == tuple(binding.get(v, "") for v in order)
+                for c in present:  # a candidate is false unless one of its facts is there
+                    if all(t[0] != "?" or t in binding for t in c.args):
+                        true[c] += _ground(c, binding) in sample.state.facts
+        allowance = math.log(len(candidates)) if len(candidates) > 1 else 0.0
+        out = set()
+        for c in candidates:
+            needed = {t for t in c.args if t[0] == "?"}
+            grounded = [n for shape, n in shapes.items() if needed <= shape]
+            total, executed = sum(n for n, _ in grounded), sum(e for _, e in grounded)
+            n_in = total - true[c]  # it was false wherever the operator was executed
+            if n_in and true[c] * max(executed - 1, 0) / n_in - allowance >= need:
+                out.add(c)
+        return frozenset(out)
 
     def failed_values(
         self, acc: Accumulator, action: str | None, features: list[Atom]

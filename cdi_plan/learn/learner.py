@@ -73,6 +73,11 @@ class LearnerConfig:
     same name and type (childsnack's ``(at ?t kitchen)``), as domain constants; see
     :mod:`cdi_plan.learn.shared`. Objects changed by an effect without being an argument are
     constants either way."""
+    negative_guards: bool = True
+    """Without ``negative_preconditions``, still learn the negative preconditions the data
+    shows matter: false in every pre-state, and true in sampled states where the positive
+    preconditions held but the operator was never executed (termes' ``(not (is-depot ?p))``;
+    :meth:`cdi_plan.learn.evidence.Evidence.negative_guards`)."""
     unseen_bounds: Literal["open", "hull"] = "open"
     """A fluent an operator can push forever (it does not delete its own preconditions, and
     every observed effect moved the fluent the same way) with no bound the data shows:
@@ -92,6 +97,7 @@ class OperatorLearner:
         self._action_arities: dict[str, int] = {}
         self._index = AtomIndex()
         self._shared = SharedObjects(self.vocabulary.object_types)
+        self._negatives = self.config.negative_preconditions or self.config.negative_guards
         self._changed: set[str] = set()  # predicates some transition changes
         self._evidence = Evidence()
         self._numeric_cache: dict[int, tuple[tuple[object, ...], NumericModel]] = {}
@@ -106,12 +112,13 @@ class OperatorLearner:
         self.failed = 0
         self.unchanged = 0
         self._domain: Domain | None = None  # domain() until the next input
+        self._ops: list[tuple[Operator, Accumulator]] | None = None  # the same for operators
 
     # -- input ------------------------------------------------------------------------------
 
     def declare_objects(self, objects: Mapping[str, str]) -> None:
         """Record object types (``{"can": "object", "table": "location"}``)."""
-        self._domain = None
+        self._domain = self._ops = None
         self.vocabulary.declare_objects(objects)
         self._shared.declare(objects)
         if self.config.precondition_objects and not set(objects) <= self._precondition_objects:
@@ -129,7 +136,7 @@ class OperatorLearner:
 
         :raises InputError: it conflicts with earlier data or lacks what the mode needs.
         """
-        self._domain = None
+        self._domain = self._ops = None
         self._observe_states(t)
         self.transitions += 1
         if not t.success:
@@ -154,7 +161,7 @@ class OperatorLearner:
             for atom in self.vocabulary.observe(s):
                 fresh[atom.name] = atom.arity
         if fresh:
-            if self.config.negative_preconditions:
+            if self._negatives:
                 for acc in self._accumulators():
                     acc.seed_negative(fresh)
             self._arities.update(fresh)
@@ -230,7 +237,7 @@ class OperatorLearner:
             arity,
             predicates=self._arities,
             index=self._index,
-            negative=self.config.negative_preconditions and not all_constants,
+            negative=self._negatives and not all_constants,
             all_constants=all_constants,
             precondition_objects=self._precondition_objects,
             shared=SharedPreconditions(self._shared)
@@ -250,7 +257,7 @@ class OperatorLearner:
         return self._domain
 
     def _learn(self) -> Domain:
-        ops = self._operators()
+        ops = self._learned_operators()
         domain = Domain(
             self.config.domain_name,
             predicates=_untyped(self.vocabulary.predicates()),
@@ -278,6 +285,12 @@ class OperatorLearner:
             tuple(sorted(constants.items())),
             domain.operators,
         )
+
+    def _learned_operators(self) -> list[tuple[Operator, Accumulator]]:
+        """Return the operators with their accumulators (computed once per change of the data)."""
+        if self._ops is None:
+            self._ops = self._operators()
+        return self._ops
 
     def _operators(self) -> list[tuple[Operator, Accumulator]]:
         named: list[tuple[str, Accumulator]] = [
@@ -330,11 +343,13 @@ class OperatorLearner:
         informative = self._informative(own | context)
         pre = {_rename(a, rename) for a in self._one_orientation(informative)}
         add, delete = acc.effects()
-        neg = {
-            _rename(a, rename)
-            for a in acc.negative_precondition()
-            if self._typed(a, types, signatures)
-        }
+        candidates = frozenset(
+            a for a in acc.negative_precondition() if self._typed(a, types, signatures)
+        )
+        if not self.config.negative_preconditions:
+            need = self.config.min_evidence
+            candidates = self._evidence.negative_guards(acc, candidates, need)
+        neg = {_rename(a, rename) for a in candidates}
         numeric = self._numeric(acc)
         return Operator(
             name,
@@ -418,7 +433,7 @@ class OperatorLearner:
     def report(self) -> LearningReport:
         """Return per-operator statistics and the data the model does not reproduce."""
         ops = []
-        for op, acc in self._operators():
+        for op, acc in self._learned_operators():
             failed = sorted(
                 " ".join(a.args) for a in self._failures if a.name == op.name and a.args
             )

@@ -100,3 +100,42 @@ def test_a_ground_fact_of_every_state_is_no_precondition() -> None:
     (op,) = learner.domain().operators
     assert op.precondition == {A("(raw ?o)")}
     assert A("(treatment ?o untreated)") in op.add
+
+
+def _painting(seed: int) -> list[Transition]:
+    """``paint(?c)`` needs ``(clean ?c)`` and ``(not (wet ?c))``; wet cells never dry."""
+    import random
+
+    rng = random.Random(seed)
+    out = []
+    for episode in range(8):
+        cells = [f"c{i}" for i in range(6)]
+        wet = set(rng.sample(cells, 2))
+        clean = set(cells)
+        for _ in range(6):
+            state = S(*(f"(clean {c})" for c in clean), *(f"(wet {c})" for c in wet))
+            options = sorted(clean - wet)
+            if not options:
+                break
+            c = rng.choice(options)
+            clean.discard(c)
+            after = S(*(f"(clean {x})" for x in clean), *(f"(wet {x})" for x in wet))
+            out.append(Transition(state, after, Atom("paint", (c,)), episode=str(episode)))
+    return out
+
+
+def test_a_negative_precondition_the_data_shows_is_learned_by_default() -> None:
+    from cdi_plan.learn import LearnerConfig
+
+    data = _painting(0)
+    learner = OperatorLearner()
+    learner.add_all(data)
+    (op,) = learner.domain().operators
+    (c,) = op.variables
+    # (not (wet ?c)): wet cells were clean and never painted; nothing else is asked
+    assert op.negative_precondition == {Atom("wet", (c,))}
+    for t in data:
+        assert t.action is not None and op.applicable(t.state, t.action.args)
+    off = OperatorLearner(LearnerConfig(negative_guards=False))
+    off.add_all(data)
+    assert off.domain().operators[0].negative_precondition == frozenset()
