@@ -27,8 +27,8 @@ how much is kept). Only variables that constrain something are given to the oper
 that ties two other terms together (logistics' city, ``(in-city ?from ?c)`` and
 ``(in-city ?to ?c)``), or one in two relations of different names (the tap where the agent
 loads, ``x(?a) = x(?t)`` and ``y(?a) = y(?t)``); a variable that only says "some waypoint is
-visible from ``?to``", or "some plant is in the agent's column", would add groundings and
-nothing else.
+visible from ``?to``", "some plant is in the agent's column" or "some location, ``(location
+?l)``, is in the city" would add groundings and nothing else.
 
 Numeric relations count too: an effect object and another object with equal values of one
 function of one argument (coordinates, levels) stand in the pseudo-relation ``(==x a t)``
@@ -116,22 +116,32 @@ class Context:
         """
         if not self.atoms:
             return [], set()
-        keep: set[str] = set()
-        for v, objs in self.objects.items():
-            mine = [a for a in self.atoms if v in a.args]
-            others = {t for a in mine for t in a.args if t != v}
-            if len(objs) == 1 and all(_ground(a, {v: next(iter(objs))}) in own for a in mine):
-                continue
-            names = {a.name for a in mine}
-            moving = any(dynamic(a.name) for a in mine if not is_equality(a))
-            if moving or len(others) >= 2 or len(names) >= 2:
-                keep.add(v)
-        atoms = {
-            a
-            for a in self.atoms
-            if all(t in keep or not is_variable(t) or int(t[1:]) < self.arity for t in a.args)
-        }
+        keep = set(self.objects)
+        atoms = set(self.atoms)
+        while True:  # dropping one variable can leave another constraining nothing
+            dropped = {v for v in keep if not self._constrains(v, atoms, dynamic, own)}
+            if not dropped:
+                break
+            keep -= dropped
+            atoms = {a for a in atoms if dropped.isdisjoint(a.args)}
         return sorted(keep, key=lambda v: int(v[1:])), atoms
+
+    def _constrains(
+        self,
+        v: str,
+        atoms: set[Atom],
+        dynamic: Callable[[str], bool],
+        own: AbstractSet[Atom],
+    ) -> bool:
+        """Return whether context variable ``v`` constrains something (:meth:`preconditions`)."""
+        mine = [a for a in atoms if v in a.args]
+        objs = self.objects[v]
+        if len(objs) == 1 and all(_ground(a, {v: next(iter(objs))}) in own for a in mine):
+            return False
+        others = {t for a in mine for t in a.args if t != v}
+        relations = {a.name for a in mine if len(a.args) > 1}  # not (location ?v)
+        moving = any(dynamic(a.name) for a in mine if not is_equality(a))
+        return moving or len(others) >= 2 or len(relations) >= 2
 
 
 EQUAL = "\x00=="

@@ -26,6 +26,7 @@ from cdi_plan.learn.codec import AtomIndex
 from cdi_plan.learn.constraints import constrain
 from cdi_plan.learn.context import Context, equality_condition, is_equality
 from cdi_plan.learn.evidence import Evidence
+from cdi_plan.learn.kinds import Kinds, compatible, kinds_of, merged
 from cdi_plan.learn.lifting import CanonicalEffect, canonical_effect, numeric_changes
 from cdi_plan.learn.naming import effect_names, readable_variables
 from cdi_plan.learn.numeric_rows import NumericModel
@@ -102,7 +103,8 @@ class OperatorLearner:
         self._evidence = Evidence()
         self._numeric_cache: dict[int, tuple[tuple[object, ...], NumericModel]] = {}
         self._labelled: dict[str, Accumulator] = {}
-        self._effects: dict[CanonicalEffect, Accumulator] = {}
+        self._effects: dict[CanonicalEffect, list[Accumulator]] = {}  # one per kind of objects
+        self._kinds: dict[int, Kinds] = {}  # id(accumulator) -> its objects' kinds
         self._grounded: dict[Atom, Accumulator] = {}
         self._failures: dict[Atom, int] = {}
         self._effect_cache: dict[
@@ -222,12 +224,17 @@ class OperatorLearner:
             if len(self._effect_cache) < _CACHE_LIMIT:
                 self._effect_cache[key] = cached
         effect, order = cached
-        acc = self._effects.get(effect)
+        kinds = kinds_of(order, t.state, lambda name: name not in self._changed)
+        variants = self._effects.setdefault(effect, [])
+        acc = next((a for a in variants if compatible(self._kinds[id(a)], kinds)), None)
         if acc is None:
             acc = self._new("", len(order))
             if self.config.context_depth > 0:
                 acc.context = Context(len(order), depth=self.config.context_depth)
-            self._effects[effect] = acc
+            variants.append(acc)
+        else:
+            kinds = merged(self._kinds[id(acc)], kinds)
+        self._kinds[id(acc)] = kinds
         acc.observe(order, t.state, t.next_state, t.cost)
         self._evidence.observe(t, id(acc), order)
 
@@ -246,7 +253,8 @@ class OperatorLearner:
         )
 
     def _accumulators(self) -> list[Accumulator]:
-        return [*self._labelled.values(), *self._effects.values(), *self._grounded.values()]
+        variants = [a for accs in self._effects.values() for a in accs]
+        return [*self._labelled.values(), *variants, *self._grounded.values()]
 
     # -- output -----------------------------------------------------------------------------
 
@@ -297,7 +305,13 @@ class OperatorLearner:
             (name, acc) for name, acc in sorted(self._labelled.items())
         ]
         named += [("_".join((a.name, *a.args)), acc) for a, acc in sorted(self._grounded.items())]
-        effects = sorted(self._effects.items(), key=lambda kv: _effect_sort_key(kv[0]))
+        effects = [
+            (effect, acc)
+            for effect, accs in sorted(
+                self._effects.items(), key=lambda kv: _effect_sort_key(kv[0])
+            )
+            for acc in accs
+        ]
         for name, (_, acc) in zip(effect_names([e for e, _ in effects]), effects, strict=True):
             named.append((name, acc))
         signatures = {s.name: s.types for s in self.vocabulary.predicates()}

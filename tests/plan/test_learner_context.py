@@ -193,3 +193,44 @@ def test_an_object_whose_coordinates_the_agent_shares_is_a_context_parameter() -
         assert not (t.added or t.deleted or t.state != t.next_state) or reproduced(
             learner.domain().operators, t
         )
+
+
+def test_an_effect_of_two_actions_is_split_by_the_kinds_of_their_objects() -> None:
+    # untyped logistics: trucks drive within a city, airplanes fly between airports
+    static = (
+        "(truck k)",
+        "(airplane a)",
+        "(airport l1)",
+        "(airport l3)",
+        "(in-city l1 c1)",
+        "(in-city l2 c1)",
+        "(in-city l3 c2)",
+    )
+
+    def move(v: str, x: str, y: str) -> Transition:
+        return Transition(S(f"(at {v} {x})", *static), S(f"(at {v} {y})", *static))
+
+    data = [move("k", "l1", "l2"), move("a", "l1", "l3"), move("k", "l2", "l1")]
+    data += [move("a", "l3", "l1")]
+    learner = OperatorLearner(LearnerConfig(mode="effects"))
+    learner.add_all(data)
+    ops = learner.domain().operators
+    assert len(ops) == 2
+    drive = next(op for op in ops if any(a.name == "truck" for a in op.precondition))
+    fly = next(op for op in ops if any(a.name == "airplane" for a in op.precondition))
+    assert any(a.name == "in-city" for a in drive.precondition)  # the city: context
+    assert {a.name for a in fly.precondition} >= {"airport", "airplane", "at"}
+    for t in data:
+        assert reproduced(ops, t)
+
+
+def test_a_kind_merely_lost_merges() -> None:
+    # a truck drove from an airport once: the same operator, without (airport ?from)
+    static = ("(truck k)", "(airport l1)", "(in-city l1 c1)", "(in-city l2 c1)")
+
+    def move(x: str, y: str) -> Transition:
+        return Transition(S(f"(at k {x})", *static), S(f"(at k {y})", *static))
+
+    learner = OperatorLearner(LearnerConfig(mode="effects"))
+    learner.add_all([move("l1", "l2"), move("l2", "l1")])
+    assert len(learner.domain().operators) == 1
