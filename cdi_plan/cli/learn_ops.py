@@ -60,11 +60,12 @@ _PROGRESS_MIN_BYTES = 1 << 20
 )
 @click.option(
     "--unseen-bounds",
-    type=click.Choice(["open", "hull"]),
-    default="open",
+    type=click.Choice(["auto", "hull", "open"]),
+    default="auto",
     show_default=True,
-    help="A fluent an operator can push forever with no bound in the data: open leaves it "
-    "unbounded, hull bounds it at the farthest value observed.",
+    help="Bounds the data never hit: auto keeps consumed resources non-negative and caps what "
+    "an operator can raise forever; hull caps every such fluent at the farthest value seen; "
+    "open adds none (see docs/learning.md).",
 )
 @click.option(
     "--constants/--no-constants",

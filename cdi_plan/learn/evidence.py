@@ -123,6 +123,19 @@ class Evidence:
         if 1 < len(names) <= 20:
             self.together.update(itertools.combinations(names, 2))
 
+    def varying(self) -> set[str]:
+        """Return the function names with two values or more in the sampled states."""
+        values: dict[str, set[object]] = {}
+        out = set(self.dynamic)
+        for sample in self.pool:
+            for f, v in sample.state.fluents.items():
+                if f.name not in out:
+                    seen = values.setdefault(f.name, set())
+                    seen.add(v)
+                    if len(seen) > 1:
+                        out.add(f.name)
+        return out
+
     def is_accumulator(self, name: str) -> bool:
         """Return whether ``name`` is nullary and only ever increased.
 

@@ -32,6 +32,7 @@ from cdi_plan.learn.naming import effect_names, readable_variables
 from cdi_plan.learn.numeric_rows import NumericModel
 from cdi_plan.learn.report import LearningReport, OperatorReport
 from cdi_plan.learn.shared import SharedObjects, SharedPreconditions
+from cdi_plan.learn.unseen import relational, unseen_bounds
 from cdi_plan.learn.vocabulary import Vocabulary
 from cdi_plan.model import Atom, Transition, is_variable
 
@@ -79,12 +80,12 @@ class LearnerConfig:
     shows matter: false in every pre-state, and true in sampled states where the positive
     preconditions held but the operator was never executed (termes' ``(not (is-depot ?p))``;
     :meth:`cdi_plan.learn.evidence.Evidence.negative_guards`)."""
-    unseen_bounds: Literal["open", "hull"] = "open"
-    """A fluent an operator can push forever (it does not delete its own preconditions, and
-    every observed effect moved the fluent the same way) with no bound the data shows:
-    ``open`` leaves it unbounded (a test problem may need more than the walks reached);
-    ``hull`` bounds it at the farthest value observed (sound on the data, a finite state
-    space)."""
+    unseen_bounds: Literal["auto", "hull", "open"] = "auto"
+    """Bounds the data never hit, for a fluent an operator moves one way only with no guard
+    that way: ``auto`` keeps a consumed resource non-negative and bounds a fluent an operator
+    can raise forever at the highest value seen, unless a relational guard compares it with the
+    problem's values; ``hull`` bounds every such fluent at the farthest value seen; ``open``
+    adds nothing (see :mod:`cdi_plan.learn.unseen`)."""
 
 
 class OperatorLearner:
@@ -315,7 +316,13 @@ class OperatorLearner:
         for name, (_, acc) in zip(effect_names([e for e, _ in effects]), effects, strict=True):
             named.append((name, acc))
         signatures = {s.name: s.types for s in self.vocabulary.predicates()}
-        ops = [(self._operator(name, acc, signatures), acc) for name, acc in named]
+        models = {id(acc): self._numeric(acc) for _, acc in named}
+        numeric = [m for m in models.values() if m.conditions or m.effects]
+        guarded = relational(numeric, self._evidence.varying()) if numeric else set()
+        ops = [
+            (self._operator(name, acc, signatures, models[id(acc)], guarded), acc)
+            for name, acc in named
+        ]
         grounded = {id(acc): action for action, acc in self._grounded.items()}
         return [
             (self._with_failure_negatives(op, grounded[id(acc)], acc), acc)
@@ -340,7 +347,12 @@ class OperatorLearner:
         return replace(op, negative_precondition=op.negative_precondition | negatives)
 
     def _operator(
-        self, name: str, acc: Accumulator, signatures: Mapping[str, tuple[str, ...]]
+        self,
+        name: str,
+        acc: Accumulator,
+        signatures: Mapping[str, tuple[str, ...]],
+        numeric: NumericModel,
+        guarded: set[str],
     ) -> Operator:
         types = [self.vocabulary.join(objs) for objs in acc.param_objects]
         context: set[Atom] = set()
@@ -364,7 +376,7 @@ class OperatorLearner:
             need = self.config.min_evidence
             candidates = self._evidence.negative_guards(acc, candidates, need)
         neg = {_rename(a, rename) for a in candidates}
-        numeric = self._numeric(acc)
+        unseen = unseen_bounds(acc, numeric, self.config.unseen_bounds, guarded)
         return Operator(
             name,
             params,
@@ -373,7 +385,8 @@ class OperatorLearner:
             frozenset(_rename(a, rename) for a in add),
             frozenset(_rename(a, rename) for a in delete),
             acc.costs.minimum,
-            numeric_precondition=tuple(c.substitute(rename) for c in numeric.conditions) + equal,
+            numeric_precondition=tuple(c.substitute(rename) for c in (*numeric.conditions, *unseen))
+            + equal,
             numeric_effect=tuple(e.substitute(rename) for e in numeric.effects),
         )
 
@@ -422,7 +435,6 @@ class OperatorLearner:
             action,
             safe=self.config.numeric_preconditions == "safe",
             min_evidence=self.config.min_evidence,
-            unseen=self.config.unseen_bounds,
         )
         self._numeric_cache[id(acc)] = (key, model)
         return model

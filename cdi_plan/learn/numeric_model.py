@@ -8,7 +8,6 @@ for the report. It imports numpy: the learner imports this module only for numer
 from __future__ import annotations
 
 from collections.abc import Callable
-from fractions import Fraction
 
 import numpy as np
 
@@ -24,7 +23,7 @@ from cdi_plan.learn.numeric_fit import (
 )
 from cdi_plan.learn.numeric_rows import NumericModel, changed_fluents, common_features
 from cdi_plan.model import Atom
-from cdi_plan.numeric import Expr, Monomial, NumericCondition, NumericEffect
+from cdi_plan.numeric import Monomial, NumericEffect
 
 __all__ = ["NumericModel", "numeric_model"]
 
@@ -36,13 +35,8 @@ def numeric_model(
     *,
     safe: bool = False,
     min_evidence: float = 3.0,
-    unseen: str = "open",
 ) -> NumericModel:
-    """Fit the numeric effects and choose the numeric preconditions of one operator.
-
-    :param unseen: ``hull`` closes the bounds the data never showed (:func:`_hulls`); ``open``
-        leaves them open.
-    """
+    """Fit the numeric effects and choose the numeric preconditions of one operator."""
     rows = acc.numeric.lifted(frozenset(acc.constants))
     if not rows:
         return NumericModel()
@@ -75,57 +69,7 @@ def numeric_model(
         consumed=frozenset(m for e in effects for m, _ in e.expr.terms if len(m) > 1),
         related=_relation(evidence, effects),
     )
-    if unseen == "hull" and not safe:
-        conditions += _hulls(acc, rows, effects, conditions)
     return NumericModel(conditions, tuple(effects), tuple(notes))
-
-
-def _hulls(
-    acc: Accumulator,
-    rows: list[tuple[dict[Atom, Fraction], dict[Atom, Fraction]]],
-    effects: list[NumericEffect],
-    conditions: tuple[NumericCondition, ...],
-) -> tuple[NumericCondition, ...]:
-    """Return the safe hull of each fluent the operator can push without limit.
-
-    An operator that does not delete its own preconditions can be applied again and again; if
-    one of its effects always moved a fluent the same way (``increase rate 1``) and no chosen
-    guard bounds it that way, a planner can push it forever (fo-counters' ``increase_rate``
-    has ``rate + 1 <= 10``, a bound no walk of 50 steps reaches). The hull bounds it at the
-    farthest value observed before the operator: sound on the data, and the state space
-    becomes finite. (The price: a test problem that needs more than the data showed is
-    unsolvable; ``open``, the default, leaves such bounds open.)
-    """
-    _, delete = acc.effects()
-    if delete & acc.precondition():
-        return ()
-    out = []
-    for effect in effects:
-        f = effect.fluent
-        if effect.kind == "assign" or f.name == "total-cost":
-            continue
-        deltas = [post[f] - pre[f] for pre, post in rows if f in pre and f in post]
-        up = all(d > 0 for d in deltas)
-        if not deltas or not (up or all(d < 0 for d in deltas)):
-            continue
-        if any(_bounds(c, f, up) for c in conditions):
-            continue
-        values = [pre[f] for pre, _ in rows if f in pre]
-        edge = max(values) if up else min(values)
-        expr = Expr.of([((f,), 1), ((), -edge)])
-        out.append(NumericCondition(expr, "<=" if up else ">="))
-    return tuple(out)
-
-
-def _bounds(cond: NumericCondition, f: Atom, up: bool) -> bool:
-    """Return whether ``cond`` limits ``f`` from above (``up``) or below."""
-    coef = sum((c for m, c in cond.expr.terms if m == (f,)), Fraction(0))
-    if coef == 0:
-        return False
-    if cond.op == "=":
-        return True
-    upper = (cond.op in ("<=", "<")) == (coef > 0)
-    return upper == up
 
 
 def _relation(evidence: Evidence, effects: list[NumericEffect]) -> Callable[[Atom, Atom], bool]:

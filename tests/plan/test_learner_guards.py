@@ -159,26 +159,65 @@ def _rates(seed: int) -> list[Transition]:
     return out
 
 
-def test_a_bound_the_walks_never_reached_is_open_by_default_and_closed_by_the_hull() -> None:
+def test_a_bound_the_walks_never_reached_is_closed_by_default_and_open_on_request() -> None:
     from cdi_plan.learn import LearnerConfig
 
     data = _rates(0)
     seen = max(t.state.fluents[Atom("rate", ("c",))] for t in data if t.action.name == "raise")
-    open_ = OperatorLearner()
+    open_ = OperatorLearner(LearnerConfig(unseen_bounds="open"))
     open_.add_all(data)
     assert open_.domain().operator("raise").numeric_precondition == ()
+    for mode in ("auto", "hull"):
+        hull = OperatorLearner(LearnerConfig(unseen_bounds=mode))  # type: ignore[arg-type]
+        hull.add_all(data)
+        raise_ = hull.domain().operator("raise")
+        (cond,) = raise_.numeric_precondition
+        (var,) = raise_.variables
+        rate = Atom("rate", (var,))
+        assert cond == NumericCondition(Expr.of([((rate,), 1), ((), -seen)]), "<="), mode
+        # lower has a guard the data shows (rate >= 1): nothing is added to it
+        lower = hull.domain().operator("lower")
+        assert all(c.op == ">=" for c in lower.numeric_precondition)
+        for t in data:  # sound on the data
+            op = hull.domain().operator(t.action.name)
+            assert op.applicable(t.state, t.action.args)
+
+
+def _flights(seed: int) -> list[Transition]:
+    """``fly`` uses one unit of battery; the walks never get near an empty battery."""
+    rng = random.Random(seed)
+    out = []
+    for episode in range(5):
+        battery, x = 40, 0
+        for _ in range(20):
+            before = State(
+                frozenset(), FluentMap({Atom("battery", ("d",)): battery, Atom("x", ("d",)): x})
+            )
+            x += rng.choice([1, -1])
+            battery -= 1
+            after = State(
+                frozenset(), FluentMap({Atom("battery", ("d",)): battery, Atom("x", ("d",)): x})
+            )
+            out.append(Transition(before, after, Atom("fly", ("d",)), episode=str(episode)))
+    return out
+
+
+def test_a_consumed_resource_is_kept_non_negative_by_default() -> None:
+    from cdi_plan.learn import LearnerConfig
+
+    data = [t for t in _flights(0)]
+    learner = OperatorLearner()
+    learner.add_all(data)
+    fly = learner.domain().operator("fly")
+    (var,) = fly.variables
+    battery = Atom("battery", (var,))
+    want = NumericCondition(Expr.of([((battery,), 1), ((), -1)]), ">=")  # battery - 1 >= 0
+    assert want in fly.numeric_precondition
     hull = OperatorLearner(LearnerConfig(unseen_bounds="hull"))
     hull.add_all(data)
-    raise_ = hull.domain().operator("raise")
-    (cond,) = raise_.numeric_precondition
-    (var,) = raise_.variables
-    assert cond == NumericCondition(Expr.of([((Atom("rate", (var,)),), 1), ((), -seen)]), "<=")
-    # lower has a guard the data shows (rate >= 1): no hull is added to it
-    lower = hull.domain().operator("lower")
-    assert all(c.op == ">=" for c in lower.numeric_precondition)
-    for t in data:  # the hull is sound on the data
-        op = hull.domain().operator(t.action.name)
-        assert op.applicable(t.state, t.action.args)
+    low = min(t.state.fluents[Atom("battery", ("d",))] for t in data)
+    want = NumericCondition(Expr.of([((Atom("battery", (var,)),), 1), ((), -low)]), ">=")
+    assert want in hull.domain().operator("fly").numeric_precondition
 
 
 def test_an_operator_that_deletes_its_own_precondition_gets_no_hull() -> None:
