@@ -79,6 +79,8 @@ class Evidence:
     pool: list[_Sample] = field(default_factory=list)
     own: dict[int, list[_Sample]] = field(default_factory=dict)
     together: set[tuple[str, str]] = field(default_factory=set)
+    lowered: set[str] = field(default_factory=set)
+    """Names of the fluents some transition decreased."""
     failures: dict[str, list[tuple[tuple[str, ...], State]]] = field(default_factory=dict)
     seen: int = 0
     _own_seen: dict[int, int] = field(default_factory=dict)
@@ -119,6 +121,10 @@ class Evidence:
             gone = {f.name for f in pre.keys() - post.keys()}
             dynamic |= gone
             decreased |= gone
+        for f, after in post.items():
+            before = pre.get(f)
+            if before is not None and after < before:
+                self.lowered.add(f.name)
         names = sorted({f.name for f, v in post.items() if pre.get(f) != v})
         if 1 < len(names) <= 20:
             self.together.update(itertools.combinations(names, 2))

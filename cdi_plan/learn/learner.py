@@ -376,7 +376,7 @@ class OperatorLearner:
             need = self.config.min_evidence
             candidates = self._evidence.negative_guards(acc, candidates, need)
         neg = {_rename(a, rename) for a in candidates}
-        unseen = unseen_bounds(acc, numeric, self.config.unseen_bounds, guarded)
+        unseen = unseen_bounds(acc, numeric, self.config.unseen_bounds, guarded, self._evidence)
         return Operator(
             name,
             params,

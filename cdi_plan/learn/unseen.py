@@ -13,8 +13,13 @@ forever (a search without end). Three readings (``LearnerConfig.unseen_bounds``)
   coordinate that a guard compares with the problem's own values, sailing's ``x + y >= d``,
   must be free to reach them): a fluent an operator only ever *decreases* and that never went
   below 0 is a resource, kept non-negative (``battery - 1 >= 0``, the usual guard, which grows
-  with the problem's supply); one an operator only ever *increases*, and which the operator can
-  push again and again (it deletes none of its own preconditions), gets the hull.
+  with the problem's supply); a *level*, a fluent some transition lowers and this operator
+  only ever raises, gets the hull when the operator can raise it again and again (it deletes
+  none of its own preconditions: ``load`` raises ``carrying``, ``retrieve`` a sled's
+  supplies); a counter no transition ever lowers (``poured``, how much a plant got) is left
+  open, since a goal may ask for more of it than the walks reached.
+
+Accumulators (nullary fluents only ever increased, ``total-cost``) are never bounded.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ from collections.abc import Iterable, Set
 from fractions import Fraction
 
 from cdi_plan.learn.accumulators import Accumulator
+from cdi_plan.learn.evidence import Evidence
 from cdi_plan.learn.numeric_rows import NumericModel, Values
 from cdi_plan.model import Atom
 from cdi_plan.numeric import Expr, NumericCondition
@@ -48,7 +54,7 @@ def relational(models: Iterable[NumericModel], varying: Set[str]) -> set[str]:
 
 
 def unseen_bounds(
-    acc: Accumulator, model: NumericModel, mode: str, guarded: Set[str]
+    acc: Accumulator, model: NumericModel, mode: str, guarded: Set[str], evidence: Evidence
 ) -> tuple[NumericCondition, ...]:
     """Return the bounds ``mode`` adds to one operator (see the module docstring).
 
@@ -63,7 +69,7 @@ def unseen_bounds(
     out = []
     for effect in model.effects:
         f = effect.fluent
-        if effect.kind == "assign" or f.name == TOTAL_COST:
+        if effect.kind == "assign" or f.name == TOTAL_COST or evidence.is_accumulator(f.name):
             continue
         deltas = [post[f] - pre[f] for pre, post in rows if f in pre and f in post]
         up = bool(deltas) and all(d > 0 for d in deltas)
@@ -71,7 +77,7 @@ def unseen_bounds(
             continue
         if any(_bounds(c, f, up) for c in model.conditions):
             continue
-        if mode == "auto" and f.name in guarded:
+        if mode == "auto" and (f.name in guarded or (up and f.name not in evidence.lowered)):
             continue
         bound = _bound(f, effect.expr, rows, up, mode, repeatable)
         if bound is not None:

@@ -231,3 +231,15 @@ def test_an_operator_that_deletes_its_own_precondition_gets_no_hull() -> None:
     learner = OperatorLearner(LearnerConfig(unseen_bounds="hull"))
     learner.add_all([board(f"p{i}", i) for i in range(5)])
     assert learner.domain().operator("board").numeric_precondition == ()
+
+
+def test_a_counter_nothing_lowers_is_left_open() -> None:
+    # give(p) adds one to what p got; a goal may ask for more than the walks gave
+    data = []
+    for n in range(6):
+        before = State(frozenset(), FluentMap({Atom("got", ("p",)): n}))
+        after = State(frozenset(), FluentMap({Atom("got", ("p",)): n + 1}))
+        data.append(Transition(before, after, Atom("give", ("p",))))
+    learner = OperatorLearner()
+    learner.add_all(data)
+    assert learner.domain().operator("give").numeric_precondition == ()
