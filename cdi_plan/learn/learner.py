@@ -270,7 +270,7 @@ class OperatorLearner:
         domain = Domain(
             self.config.domain_name,
             predicates=_untyped(self.vocabulary.predicates()),
-            functions=_untyped(self.vocabulary.functions()),
+            functions=self.vocabulary.functions(),
             operators=tuple(op for op, _ in ops),
         )
         for action in sorted(self._failures):
@@ -506,7 +506,9 @@ def _untyped(signatures: tuple[Signature, ...]) -> tuple[Signature, ...]:
     The types an argument position held in the data are no bound on the problems to come:
     barman's walks only ever put ingredients in shots, and a test goal
     ``(contains shot2 cocktail1)`` would not even parse with ``(contains ?s - shot
-    ?i - ingredient)``. The operators' parameters keep their types.
+    ?i - ingredient)``. The operators' parameters keep their types, and so do numeric
+    functions: a simulator wants a value of ``(sled_capacity ?s)`` for every object of its
+    argument type, and problems give them for sleds only.
     """
     return tuple(Signature(s.name, (OBJECT,) * s.arity) for s in signatures)
 
