@@ -74,6 +74,13 @@ _PROGRESS_MIN_BYTES = 1 << 20
     help="Let preconditions name objects every training problem has (domain constants).",
 )
 @click.option(
+    "--split-kinds/--no-split-kinds",
+    default=True,
+    show_default=True,
+    help="Effects mode: one operator per kind of objects an effect was seen with (trucks and "
+    "airplanes that move alike).",
+)
+@click.option(
     "--context-depth",
     type=click.IntRange(min=0),
     default=2,
@@ -92,6 +99,7 @@ def main(
     min_evidence: float,
     unseen_bounds: str,
     constants: bool,
+    split_kinds: bool,
     context_depth: int,
     domain_name: str,
 ) -> None:
@@ -106,6 +114,7 @@ def main(
         constants=constants,
         unseen_bounds=unseen_bounds,  # type: ignore[arg-type]
         negative_guards=negative_guards,
+        split_kinds=split_kinds,
     )
     with reporting_errors():
         learner = OperatorLearner(config)

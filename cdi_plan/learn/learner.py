@@ -75,6 +75,11 @@ class LearnerConfig:
     same name and type (childsnack's ``(at ?t kitchen)``), as domain constants; see
     :mod:`cdi_plan.learn.shared`. Objects changed by an effect without being an argument are
     constants either way."""
+    split_kinds: bool = False
+    """In effects mode, give one effect several operators when its observations' objects are of
+    different kinds (trucks and airplanes, sleds moving forwards and backwards; see
+    :mod:`cdi_plan.learn.kinds`). ``cdi-learn-ops`` turns it on by default; it is off here
+    because :mod:`cdi_plan.imaginary` names imagined operators by their effects."""
     negative_guards: bool = True
     """Without ``negative_preconditions``, still learn the negative preconditions the data
     shows matter: false in every pre-state, and true in sampled states where the positive
@@ -225,7 +230,9 @@ class OperatorLearner:
             if len(self._effect_cache) < _CACHE_LIMIT:
                 self._effect_cache[key] = cached
         effect, order = cached
-        kinds = kinds_of(order, t.state, lambda name: name not in self._changed)
+        kinds: Kinds = frozenset()
+        if self.config.split_kinds:
+            kinds = kinds_of(order, t.state, lambda name: name not in self._changed)
         variants = self._effects.setdefault(effect, [])
         acc = next((a for a in variants if compatible(self._kinds[id(a)], kinds)), None)
         if acc is None:

@@ -212,7 +212,10 @@ def test_an_effect_of_two_actions_is_split_by_the_kinds_of_their_objects() -> No
 
     data = [move("k", "l1", "l2"), move("a", "l1", "l3"), move("k", "l2", "l1")]
     data += [move("a", "l3", "l1")]
-    learner = OperatorLearner(LearnerConfig(mode="effects"))
+    merged = OperatorLearner(LearnerConfig(mode="effects"))  # off by default in the API
+    merged.add_all(data)
+    assert len(merged.domain().operators) == 1
+    learner = OperatorLearner(LearnerConfig(mode="effects", split_kinds=True))
     learner.add_all(data)
     ops = learner.domain().operators
     assert len(ops) == 2
@@ -231,6 +234,22 @@ def test_a_kind_merely_lost_merges() -> None:
     def move(x: str, y: str) -> Transition:
         return Transition(S(f"(at k {x})", *static), S(f"(at k {y})", *static))
 
-    learner = OperatorLearner(LearnerConfig(mode="effects"))
+    learner = OperatorLearner(LearnerConfig(mode="effects", split_kinds=True))
     learner.add_all([move("l1", "l2"), move("l2", "l1")])
     assert len(learner.domain().operators) == 1
+
+
+def test_a_static_relation_in_the_other_orientation_is_another_operator() -> None:
+    # expedition: move forwards along is_next, and backwards against it
+    nexts = ("(is_next w1 w2)", "(is_next w2 w3)")
+
+    def move(x: str, y: str) -> Transition:
+        return Transition(S(f"(at s {x})", *nexts), S(f"(at s {y})", *nexts))
+
+    learner = OperatorLearner(LearnerConfig(mode="effects", split_kinds=True))
+    learner.add_all([move("w1", "w2"), move("w2", "w3"), move("w3", "w2"), move("w2", "w1")])
+    ops = learner.domain().operators
+    assert len(ops) == 2
+    for op in ops:
+        _, to, frm = op.variables  # the sled, where it goes, where it was
+        assert {Atom("is_next", (frm, to)), Atom("is_next", (to, frm))} & op.precondition
