@@ -182,9 +182,9 @@ DOMAINS: dict[str, Spec] = {
         _each("num_rooms num_items num_bots num_arms", (2, 1, 1, 1), (3, 2, 1, 2)),
         _each("num_rooms num_items num_bots num_arms seed", (4, 3, 2, 2, 101), (5, 4, 2, 2, 102)),
     ),
-    "drone": _n(
-        _each("size_x size_y size_z", (2, 1, 1), (2, 2, 1), seeded=False),
-        _each("size_x size_y size_z", (3, 2, 1), (3, 3, 1), seeded=False),
+    "drone": _n(  # training sizes vary, so that max_x is not the same as max_z
+        _each("size_x size_y size_z", (2, 1, 1), (3, 2, 1), seeded=False),
+        _each("size_x size_y size_z", (3, 3, 1), (4, 2, 1), seeded=False),
     ),
     "expedition": _n(
         _each("num_waypoints num_sleds", (2, 1), (3, 1), seeded=False),
