@@ -6,7 +6,7 @@
         [--seeds 0 1 2] [--steps 100000] [--world tabletop] [--workers 2] [--out runs/bench-adapt]
         [--config cfg.toml]
 
-Each (novelty, seed) is one ``cdi_rl.adapt.adapt`` run in its own process (one torch thread):
+Each (novelty, seed) is one ``cdi_rl.cdi.adapt.adapt`` run in its own process (one torch thread):
 the hybrid agent runs the task, fails, runs CDI (budget ``--steps``), executes the discovered
 operator, finishes the task, then runs the same episode again with learning off. A finished run
 (its ``adapt.json`` exists) is read back, not re-run, so the benchmark can be completed across
@@ -36,7 +36,7 @@ def _one(args: tuple[str, str, int, int, str, str | None]) -> dict[str, Any]:
     import torch
 
     torch.set_num_threads(1)
-    from cdi_rl.adapt import adapt
+    from cdi_rl.cdi.adapt import adapt
     from cdi_rl.configs import config_from_dict, load_config
 
     overrides = {"world": world, "novelty": novelty, "steps": steps, "seed": seed}

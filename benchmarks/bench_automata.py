@@ -34,8 +34,8 @@ import numpy as np
 from cdi_plan.model import Atom, FluentMap, State
 from cdi_rl.automata import chain_automaton, progression_automaton
 from cdi_rl.ltl import Prop, atomics, to_str
-from cdi_rl.plan_ltl import chain_formula, plan_formula
-from cdi_rl.reward_machine import RewardMachine
+from cdi_rl.ltl.plan import chain_formula, plan_formula
+from cdi_rl.rm.machine import RewardMachine
 
 
 def plan_trace(n: int) -> list[State]:

@@ -14,9 +14,9 @@ import time
 
 import torch
 
-from cdi_rl.agent import make_agent
 from cdi_rl.configs import config_from_dict
-from cdi_rl.task import make_task, make_task_env, task_machine
+from cdi_rl.learning.agent import make_agent
+from cdi_rl.learning.task import make_task, make_task_env, task_machine
 
 METHODS = ("sac", "prm", "bimodel")
 

@@ -21,8 +21,9 @@ from typing import Any
 import numpy as np
 
 from cdi_rl.envs import Detector, base_plan, make_world, oracle_plan, robosuite_env, run_plan
-from cdi_rl.envs.robosuite_controllers import RobosuiteControllers
-from cdi_rl.envs.robosuite_world import ROBOSUITE_WORLD, RobosuiteConfig
+from cdi_rl.envs.pickplace.operators import TASK_GOAL
+from cdi_rl.envs.robosuite.controllers import RobosuiteControllers
+from cdi_rl.envs.robosuite.layout import ROBOSUITE_WORLD, RobosuiteConfig
 
 NOVELTIES = ("base", "hole", "elevated", "obstacle", "locked", "lightoff")
 
@@ -76,7 +77,7 @@ def success(episodes: int, novelties: list[str], timestep: float) -> None:
             ok, steps, failures = 0, 0, Counter[str]()
             start = time.perf_counter()
             for seed in range(episodes):
-                result = run_plan(env, plan, detector, seed=seed)
+                result = run_plan(env, plan, detector, goal=TASK_GOAL, seed=seed)
                 ok += result.success
                 steps += result.steps
                 if result.failed is not None:

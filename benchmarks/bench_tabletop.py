@@ -31,6 +31,7 @@ from cdi_rl.envs import (
     oracle_plan,
     run_plan,
 )
+from cdi_rl.envs.pickplace.operators import TASK_GOAL
 
 WORLDS = ("base", "hole", "elevated", "obstacle", "locked", "lightoff")
 
@@ -66,7 +67,7 @@ def plan_outcomes(novelty: str, episodes: int, make_plan: Callable[[], list[Any]
     env, detector, plan = make_tabletop(novelty), Detector(), make_plan()
     outcomes: collections.Counter[str] = collections.Counter()
     for seed in range(episodes):
-        result = run_plan(env, plan, detector, seed=seed)
+        result = run_plan(env, plan, detector, goal=TASK_GOAL, seed=seed)
         failed = result.failed
         if result.success or failed is None:
             outcomes["ok" if result.success else "goal not reached"] += 1

@@ -78,6 +78,19 @@ class Goal:
             and all(c.holds(state) for c in self.numeric)
         )
 
+    def __call__(self, state: State) -> bool:
+        """Return whether ``state`` satisfies every condition (:meth:`satisfied`).
+
+        A goal is then the test of an executor: its initiation or termination condition.
+        """
+        return self.satisfied(state)
+
+    def __str__(self) -> str:
+        lits = [str(a) for a in sorted(self.positive)]
+        lits += [f"(not {a})" for a in sorted(self.negative)]
+        lits += [str(c) for c in self.numeric]
+        return "(and " + " ".join(lits) + ")" if len(lits) != 1 else lits[0]
+
     def unsatisfied(self, state: State) -> list[str]:
         """Return the conditions ``state`` violates, printed (``(not (p a))`` for negatives)."""
         out = [str(a) for a in sorted(self.positive - state.facts)]

@@ -249,7 +249,7 @@ class CDIConfig:
     """The engine tried when ``planner`` times out (``""``: none)."""
     explore: Literal["landmarks", "none"] = "landmarks"
     """``"landmarks"``: before learning, poke every perceived landmark from ``s_f``
-    (:mod:`cdi_rl.exploration`; the steps count towards the budget); ``"none"``: curiosity
+    (:mod:`cdi_rl.cdi.exploration`; the steps count towards the budget); ``"none"``: curiosity
     alone."""
 
     def __post_init__(self) -> None:

@@ -8,7 +8,7 @@ from fractions import Fraction
 from cdi_plan.exceptions import InputError
 from cdi_rl.automata.core import Automaton, Edge
 from cdi_rl.ltl import FALSE, TRUE, And, Atomic, Compare, Formula, Not, Or, Prop, to_str
-from cdi_rl.plan_ltl import PlanFormula, chain_suffixes
+from cdi_rl.ltl.plan import PlanFormula, chain_suffixes
 
 __all__ = ["chain_automaton", "plan_automaton", "satisfiable_literals"]
 

@@ -25,7 +25,7 @@ class Automaton:
     """A complete DFA over letters (symbolic states, or sets of true atomic formulas).
 
     :ivar atoms: the atomic formulas the guards read, in a fixed order (checked when a
-        :class:`~cdi_rl.reward_machine.RewardMachine` compiles the guards).
+        :class:`~cdi_rl.rm.machine.RewardMachine` compiles the guards).
     :ivar states: for each state, the formula the rest of the trace must satisfy.
     :ivar initial: the initial state.
     :ivar accepting: the accepting states.

@@ -1,23 +1,32 @@
-"""Worlds for open-world adaptation: the built-in tabletop pick-and-place world and its novelties.
+"""Worlds for open-world adaptation: the seam, the registry and the built-in worlds.
 
-Numpy and Gymnasium only. The pieces: :class:`TabletopEnv` (the world), :mod:`.novelties`
-(named world changes and their registry), :class:`Detector` (observation -> symbolic state),
-:mod:`.executors` (``<I, pi, beta>`` for the base operators), :mod:`.oracles` (plans that solve
-each novelty) and :class:`TransitionRecorder` (symbolic transitions as JSON lines).
+Numpy and Gymnasium only. The pieces:
+
+- :mod:`.world`: the :class:`World` protocol, all that Algorithms 1 and 2 know of a world;
+- :mod:`.registry`: worlds by name (:func:`make_world` for an environment, :func:`load_world`
+  for a :class:`World`);
+- :mod:`.executors`: executors ``<I, pi, beta>`` and running them; :mod:`.recording`: symbolic
+  transitions as JSON lines;
+- :mod:`.pickplace`: the pick-and-place task shared by the two built-in simulators
+  (observation layout, detector, base operators, controllers, novelties, oracles);
+- :mod:`.tabletop` (the fast numpy world) and :mod:`.robosuite` (robosuite's PickPlaceCan;
+  robosuite is imported only when one is made).
 """
 
-from cdi_rl.envs.controllers import ControllerConfig, Controllers
-from cdi_rl.envs.detector import Detector, DetectorConfig
 from cdi_rl.envs.executors import (
     ExecutionResult,
     Executor,
-    PlanResult,
-    base_executors,
+    PlanRun,
+    SnapshotEnv,
+    condition,
     execute,
     run_plan,
 )
-from cdi_rl.envs.layout import WorldConfig
-from cdi_rl.envs.novelties import (
+from cdi_rl.envs.pickplace.controllers import ControllerConfig, Controllers
+from cdi_rl.envs.pickplace.detector import Detector, DetectorConfig
+from cdi_rl.envs.pickplace.executors import base_executors
+from cdi_rl.envs.pickplace.layout import WorldConfig
+from cdi_rl.envs.pickplace.novelties import (
     Elevated,
     Hole,
     LightOff,
@@ -28,21 +37,30 @@ from cdi_rl.envs.novelties import (
     novelty_names,
     register_novelty,
 )
-from cdi_rl.envs.observation import OBS_DIM, field_slice
-from cdi_rl.envs.operators import BASE_OPERATORS, BASE_PLAN, Condition, GroundOperator, condition
-from cdi_rl.envs.oracles import base_plan, oracle_plan, register_oracle
+from cdi_rl.envs.pickplace.observation import OBS_DIM, field_slice
+from cdi_rl.envs.pickplace.operators import (
+    BASE_OPERATORS,
+    BASE_PLAN,
+    OBJECT_TYPES,
+    TASK_GOAL,
+    GroundOperator,
+)
+from cdi_rl.envs.pickplace.oracles import base_plan, oracle_plan, register_oracle
+from cdi_rl.envs.pickplace.world import PickPlaceWorld
 from cdi_rl.envs.recording import TransitionRecorder
-from cdi_rl.envs.registry import GYM_ID, make_tabletop, make_world, register_world, world_names
-from cdi_rl.envs.robosuite_world import ROBOSUITE_GYM_ID, make_robosuite  # no robosuite import
-from cdi_rl.envs.tabletop import TabletopEnv, WorldSnapshot
+from cdi_rl.envs.registry import load_world, make_world, register_world, world_names
+from cdi_rl.envs.robosuite import ROBOSUITE_GYM_ID, make_robosuite
+from cdi_rl.envs.tabletop import GYM_ID, TabletopEnv, WorldSnapshot, make_tabletop
+from cdi_rl.envs.world import Frame, Poke, World
 
 __all__ = [
     "BASE_OPERATORS",
     "BASE_PLAN",
     "GYM_ID",
+    "OBJECT_TYPES",
     "OBS_DIM",
     "ROBOSUITE_GYM_ID",
-    "Condition",
+    "TASK_GOAL",
     "ControllerConfig",
     "Controllers",
     "Detector",
@@ -50,15 +68,20 @@ __all__ = [
     "Elevated",
     "ExecutionResult",
     "Executor",
+    "Frame",
     "GroundOperator",
     "Hole",
     "LightOff",
     "Locked",
     "Novelty",
     "Obstacle",
-    "PlanResult",
+    "PickPlaceWorld",
+    "PlanRun",
+    "Poke",
+    "SnapshotEnv",
     "TabletopEnv",
     "TransitionRecorder",
+    "World",
     "WorldConfig",
     "WorldSnapshot",
     "base_executors",
@@ -67,6 +90,7 @@ __all__ = [
     "execute",
     "field_slice",
     "get_novelty",
+    "load_world",
     "make_robosuite",
     "make_tabletop",
     "make_world",

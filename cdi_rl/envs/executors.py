@@ -1,36 +1,67 @@
 """Executors ``x = <I, pi, beta>``: an initiation test, a policy and a termination test.
 
-Tests are over detector states; the policy maps observations to actions; a step budget bounds a
-run. :func:`base_executors` gives the scripted executors of the four base operators, whose tests are
-the operators' preconditions and effects.
+Tests are over detector states (a :class:`~cdi_plan.problem.Goal` is such a test); the policy
+maps observations to actions; a step budget bounds a run. :func:`execute` runs one executor and
+:func:`run_plan` a sequence of them. Nothing here belongs to one world: a world supplies its
+executors through :meth:`cdi_rl.envs.world.World.executors`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal, Protocol, runtime_checkable
 
 import gymnasium as gym
 import numpy as np
 
-from cdi_plan.model import Atom, State
-from cdi_rl.envs.controllers import Controllers, Policy
-from cdi_rl.envs.detector import Detector
-from cdi_rl.envs.operators import BASE_OPERATORS, GroundOperator
-
-if TYPE_CHECKING:
-    from cdi_rl.envs.recording import TransitionRecorder
+from cdi_plan.model import Atom, State, parse_atom
+from cdi_plan.problem import Goal
 
 __all__ = [
     "ExecutionResult",
     "Executor",
-    "PlanResult",
+    "LabelRecorder",
+    "PlanRun",
+    "Policy",
+    "SnapshotEnv",
     "Status",
-    "base_executors",
+    "SymbolicDetector",
+    "condition",
     "execute",
     "run_plan",
 ]
+
+Policy = Callable[[np.ndarray], np.ndarray]
+"""A policy: observation -> action."""
+SymbolicDetector = Callable[[np.ndarray], State]
+"""The detection function: observation -> symbolic state."""
+
+
+@runtime_checkable
+class SnapshotEnv(Protocol):
+    """A world environment that can be put back into an earlier state.
+
+    ``reset(options={"snapshot": s})`` starts an episode in the state :meth:`snapshot` returned;
+    any other reset draws a fresh start from the seed.
+    """
+
+    def snapshot(self) -> object:
+        """Return the world's state now (an opaque, picklable value)."""
+        ...
+
+
+class LabelRecorder(Protocol):
+    """Records each executor run as one labelled transition (a ``TransitionRecorder``)."""
+
+    def begin(self, action: Atom) -> None:
+        """Start a run of ``action``."""
+        ...
+
+    def end(self, success: bool = True) -> None:
+        """Close the run: it succeeded, or not."""
+        ...
+
 
 Status = Literal["success", "not_applicable", "timeout", "episode_end"]
 """How an execution ended: β reached, I false at the start, budget spent, episode over first."""
@@ -57,11 +88,6 @@ class Executor:
     budget: int = 60
     action: Atom | None = None
     start: Callable[[], None] | None = None
-
-    @classmethod
-    def for_operator(cls, op: GroundOperator, policy: Policy, budget: int = 60) -> Executor:
-        """Return the executor whose ``I`` and ``beta`` are ``op``'s preconditions and effects."""
-        return cls(op.name, op.precondition, policy, op.effect, budget, op.action)
 
 
 @dataclass(frozen=True, slots=True)
@@ -98,11 +124,11 @@ class ExecutionResult:
 
 
 def execute(
-    env: gym.Env[Any, Any], executor: Executor, obs: np.ndarray, detector: Detector
+    env: gym.Env[Any, Any], executor: Executor, obs: np.ndarray, detector: SymbolicDetector
 ) -> ExecutionResult:
     """Run ``executor`` from ``obs`` until ``beta``, the end of its budget or of the episode."""
-    take = getattr(env.unwrapped, "snapshot", None)
-    snap = take() if callable(take) else None
+    world = env.unwrapped
+    snap = world.snapshot() if isinstance(world, SnapshotEnv) else None
     start = state = detector(obs)
     if not executor.initiation(state):
         return ExecutionResult(executor.name, "not_applicable", 0, start, state, obs, snapshot=snap)
@@ -124,11 +150,11 @@ def execute(
 
 
 @dataclass(frozen=True, slots=True)
-class PlanResult:
-    """The outcome of running executors one after another.
+class PlanRun:
+    """The outcome of running executors one after another (a plan of them).
 
     :ivar results: one result per executor run, up to and including the first failure.
-    :ivar goal_reached: whether the final state satisfies the task goal ``at(can,drop_bin)``.
+    :ivar goal_reached: whether the final state satisfies the task's goal.
     """
 
     results: tuple[ExecutionResult, ...]
@@ -150,21 +176,19 @@ class PlanResult:
         return sum(r.steps for r in self.results)
 
 
-GOAL = Atom("at", ("can", "drop_bin"))
-"""The task's goal atom."""
-
-
 def run_plan(
     env: gym.Env[Any, Any],
     plan: Sequence[Executor],
-    detector: Detector,
+    detector: SymbolicDetector,
     *,
+    goal: Goal,
     seed: int | None = None,
     obs: np.ndarray | None = None,
-    recorder: TransitionRecorder | None = None,
-) -> PlanResult:
+    recorder: LabelRecorder | None = None,
+) -> PlanRun:
     """Reset ``env`` (unless ``obs`` is given) and run ``plan``, stopping at the first failure.
 
+    :param goal: the task's goal, tested in the last state reached.
     :param recorder: when given (it must wrap ``env``, or be it), each executor that stands for
         an action is recorded as one labelled transition.
     """
@@ -173,29 +197,21 @@ def run_plan(
     results: list[ExecutionResult] = []
     state = detector(obs)
     for executor in plan:
-        label = recorder is not None and executor.action is not None
-        if label:
-            recorder.begin(executor.action)  # type: ignore[union-attr,arg-type]
+        action = executor.action if recorder is not None else None
+        if recorder is not None and action is not None:
+            recorder.begin(action)
         result = execute(env, executor, obs, detector)
-        if label:
-            recorder.end(result.success)  # type: ignore[union-attr]
+        if recorder is not None and action is not None:
+            recorder.end(result.success)
         results.append(result)
         obs, state = result.obs, result.end
         if not result.success:
             break
-    return PlanResult(tuple(results), state.holds(GOAL))
+    return PlanRun(tuple(results), goal(state))
 
 
-def base_executors(controllers: Controllers | None = None, budget: int = 60) -> dict[str, Executor]:
-    """Return the scripted executors of the base operators, by operator name."""
-    c = controllers if controllers is not None else Controllers()
-    policies: dict[str, Policy] = {
-        "reach_pick": c.reach_pick,
-        "pick": c.pick,
-        "reach_drop": c.reach_drop,
-        "drop": c.drop,
-    }
-    return {
-        name: Executor.for_operator(op, policies[name], budget)
-        for name, op in BASE_OPERATORS.items()
-    }
+def condition(positive: Iterable[str] = (), negative: Iterable[str] = ()) -> Goal:
+    """Build a test from atom strings such as ``"at(can,pick_bin)"``."""
+    return Goal(
+        frozenset(parse_atom(a) for a in positive), frozenset(parse_atom(a) for a in negative)
+    )

@@ -10,6 +10,7 @@ with the steps taken as ``cost``. Labelled: between :meth:`TransitionRecorder.be
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from pathlib import Path
 from typing import IO, Any, Literal, SupportsFloat
 
@@ -19,28 +20,18 @@ import numpy as np
 from cdi_plan.exceptions import InputError
 from cdi_plan.io.transitions import number_text, state_to_json
 from cdi_plan.model import Atom, State
-from cdi_rl.envs.detector import Detector
+from cdi_rl.envs.executors import SymbolicDetector
 
-__all__ = ["OBJECT_TYPES", "TransitionRecorder", "number_text", "state_to_json"]
-
-OBJECT_TYPES: dict[str, str] = {
-    "gripper": "arm",
-    "can": "item",
-    "pick_bin": "location",
-    "drop_bin": "location",
-    "door": "doorway",
-    "lock": "zone",
-    "switch": "zone",
-}
-"""The PDDL type of each object the tabletop detector names."""
+__all__ = ["TransitionRecorder", "number_text", "state_to_json"]
 
 
 class TransitionRecorder(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray]):
-    """Write symbolic transitions of the wrapped tabletop world to a JSON-lines sink.
+    """Write symbolic transitions of the wrapped world to a JSON-lines sink.
 
-    :param env: the world (observations in the tabletop layout).
+    :param env: the world.
     :param sink: a path (overwritten) or an open text stream (left open on :meth:`close`).
-    :param detector: the detector; the default one when omitted.
+    :param detector: the world's detector (observation -> symbolic state).
+    :param object_types: the PDDL type of each object the detector names (others: ``object``).
     :param on: ``"facts"``: a line when a boolean fact changes; ``"state"``: when anything does.
     :param episode_prefix: episode ids are this prefix and a counter of resets.
     :raises InputError: ``on`` is neither ``"facts"`` nor ``"state"``.
@@ -50,15 +41,17 @@ class TransitionRecorder(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndar
         self,
         env: gym.Env[np.ndarray, np.ndarray],
         sink: str | Path | IO[str],
-        detector: Detector | None = None,
+        detector: SymbolicDetector,
         *,
+        object_types: Mapping[str, str] | None = None,
         on: Literal["facts", "state"] = "facts",
         episode_prefix: str = "",
     ) -> None:
         super().__init__(env)
         if on not in ("facts", "state"):
             raise InputError(f"on must be 'facts' or 'state', not {on!r}")
-        self.detector = detector if detector is not None else Detector()
+        self.detector = detector
+        self._types = dict(object_types or {})
         self._own = isinstance(sink, (str, Path))
         self._out: IO[str] = (
             open(sink, "w", encoding="utf-8") if isinstance(sink, (str, Path)) else sink
@@ -142,7 +135,7 @@ class TransitionRecorder(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndar
             extra["success"] = False
         names = s.objects() | s2.objects()
         if not names <= self._objects_seen:  # first line of an episode, or new objects seen
-            extra["objects"] = {n: OBJECT_TYPES.get(n, "object") for n in sorted(names)}
+            extra["objects"] = {n: self._types.get(n, "object") for n in sorted(names)}
             self._objects_seen |= names
         rest = json.dumps(extra, separators=(",", ":"))[1:]
         head = f'{{"state":{state_to_json(s)},"next_state":{state_to_json(s2)},'

@@ -1,60 +1,54 @@
-"""World registry: make a world by name, with a novelty, wrapped with its time limit.
+"""World registry: make a world, or its environment, by name.
 
-``tabletop`` (the built-in world) is always there; other worlds (robosuite) register themselves.
-The tabletop world is also a Gymnasium id, ``cdi/Tabletop-v0``.
+Each world registers an environment factory (``factory(novelty=..., **options)`` returning the
+environment wrapped with its time limit) and, for Algorithms 1 and 2, a :class:`World` factory
+(``world(novelty)``). The built-in worlds (``tabletop``, ``robosuite``) register themselves when
+:mod:`cdi_rl.envs` is imported; a user's world registers the same way (``docs/byo-world.md``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
-from gymnasium.wrappers import TimeLimit
 
 from cdi_plan.exceptions import InputError
-from cdi_rl.envs.layout import WorldConfig
-from cdi_rl.envs.novelties import Novelty
-from cdi_rl.envs.tabletop import TabletopEnv
+from cdi_rl.envs.world import World
 
-__all__ = ["GYM_ID", "make_tabletop", "make_world", "register_world", "world_names"]
+__all__ = ["WorldFactory", "load_world", "make_world", "register_world", "world_names"]
 
-GYM_ID = "cdi/Tabletop-v0"
-"""The Gymnasium id of the tabletop world (``gym.make(GYM_ID, novelty="locked")``)."""
-
-NoveltySpec = str | Novelty | Sequence[str | Novelty]
 WorldFactory = Callable[..., gym.Env[Any, Any]]
-"""Build a world: ``factory(novelty=..., **options)``."""
+"""Build a world's environment: ``factory(novelty=..., **options)``."""
 
 
-def make_tabletop(
-    novelty: NoveltySpec = "base",
-    config: WorldConfig | None = None,
-    max_episode_steps: int | None = None,
-) -> gym.Env[Any, Any]:
-    """Return the tabletop world with ``novelty``, truncated after ``max_episode_steps``.
-
-    :param max_episode_steps: the horizon; ``None`` takes the config's.
-    :raises InputError: an unknown novelty, or a horizon below 1.
-    """
-    env = TabletopEnv(novelty, config)
-    horizon = env.config.max_episode_steps if max_episode_steps is None else max_episode_steps
-    if horizon < 1:
-        raise InputError(f"max_episode_steps must be at least 1, got {horizon}")
-    return TimeLimit(env, max_episode_steps=horizon)
+@dataclass(frozen=True, slots=True)
+class _Entry:
+    env: WorldFactory
+    world: Callable[[str], World] | None
 
 
-_WORLDS: dict[str, WorldFactory] = {"tabletop": make_tabletop}
+_WORLDS: dict[str, _Entry] = {}
 
 
-def register_world(name: str, factory: WorldFactory, *, replace: bool = False) -> None:
-    """Register a world factory under ``name``.
+def register_world(
+    name: str,
+    factory: WorldFactory,
+    *,
+    world: Callable[[str], World] | None = None,
+    replace: bool = False,
+) -> None:
+    """Register a world under ``name``.
 
+    :param factory: builds its environment (``factory(novelty=..., **options)``).
+    :param world: builds its :class:`~cdi_rl.envs.world.World` for a novelty (what
+        ``cdi-adapt --world name`` needs); ``None`` for a world that only makes environments.
     :raises InputError: the name is taken and ``replace`` is false.
     """
     if name in _WORLDS and not replace:
         raise InputError(f"a world named {name!r} is already registered")
-    _WORLDS[name] = factory
+    _WORLDS[name] = _Entry(factory, world)
 
 
 def world_names() -> tuple[str, ...]:
@@ -62,20 +56,28 @@ def world_names() -> tuple[str, ...]:
     return tuple(sorted(_WORLDS))
 
 
-def make_world(name: str = "tabletop", novelty: NoveltySpec = "base", **options: Any) -> Any:
-    """Build world ``name`` with ``novelty``; ``options`` go to its factory.
+def _entry(name: str) -> _Entry:
+    entry = _WORLDS.get(name)
+    if entry is None:
+        raise InputError(f"unknown world {name!r}; valid names: {', '.join(world_names())}")
+    return entry
+
+
+def make_world(name: str = "tabletop", novelty: Any = "base", **options: Any) -> Any:
+    """Build world ``name``'s environment with ``novelty``; ``options`` go to its factory.
 
     :raises InputError: an unknown world or novelty (the message lists the valid names).
     """
-    factory = _WORLDS.get(name)
-    if factory is None:
-        raise InputError(f"unknown world {name!r}; valid names: {', '.join(world_names())}")
-    return factory(novelty=novelty, **options)
+    return _entry(name).env(novelty=novelty, **options)
 
 
-if GYM_ID not in gym.registry:
-    gym.register(
-        GYM_ID,
-        entry_point="cdi_rl.envs.tabletop:TabletopEnv",
-        max_episode_steps=WorldConfig().max_episode_steps,
-    )
+def load_world(name: str = "tabletop", novelty: str = "base") -> World:
+    """Return world ``name`` under ``novelty`` as the hybrid agent and CDI see it.
+
+    :raises InputError: an unknown world or novelty, or a world registered without a
+        :class:`~cdi_rl.envs.world.World`.
+    """
+    entry = _entry(name)
+    if entry.world is None:
+        raise InputError(f"world {name!r} has no World to adapt in (register it with world=...)")
+    return entry.world(novelty)

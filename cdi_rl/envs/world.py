@@ -14,55 +14,17 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol, runtime_checkable
+from typing import Protocol, runtime_checkable
 
 import gymnasium as gym
 import numpy as np
 
 from cdi_plan.domain import Domain
-from cdi_plan.model import State
+from cdi_plan.model import Atom
 from cdi_plan.problem import Problem
-from cdi_rl.envs.executors import Executor
+from cdi_rl.envs.executors import Executor, SnapshotEnv, SymbolicDetector
 
 __all__ = ["Frame", "Poke", "SnapshotEnv", "SymbolicDetector", "World"]
-
-
-class SymbolicDetector(Protocol):
-    """The detection function ``d``: an observation -> the symbolic state it shows."""
-
-    def __call__(self, obs: np.ndarray) -> State:
-        """Return the symbolic state of ``obs`` (facts, and numeric fluents if it reports any)."""
-        ...
-
-
-@runtime_checkable
-class SnapshotEnv(Protocol):
-    """A world environment that can be put back into an earlier state.
-
-    ``reset(options={"snapshot": s})`` starts an episode in the state :meth:`snapshot` returned;
-    any other reset draws a fresh start from the seed.
-    """
-
-    observation_space: gym.Space[Any]
-    action_space: gym.Space[Any]
-
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Start an episode (in a snapshot when ``options`` holds one)."""
-        ...
-
-    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """Advance one control step."""
-        ...
-
-    def snapshot(self) -> object:
-        """Return the world's state now (an opaque, picklable value)."""
-        ...
-
-    def close(self) -> None:
-        """Release the world's resources."""
-        ...
 
 
 @dataclass(frozen=True, slots=True)
@@ -134,10 +96,12 @@ class World(Protocol):
         """Return the waypoint frames of the observation (the first is the default)."""
         ...
 
-    def make_env(self, novelty: str | None = None) -> SnapshotEnv:
+    def make_env(self, novelty: str | None = None) -> gym.Env[np.ndarray, np.ndarray]:
         """Return a fresh environment (unwrapped, no time limit) with ``novelty``.
 
-        ``None`` takes the world's own novelty; ``"base"`` is the world without any.
+        ``None`` takes the world's own novelty; ``"base"`` is the world without any. The
+        environment is a :class:`~cdi_rl.envs.executors.SnapshotEnv`: ``reset(options=
+        {"snapshot": s})`` starts an episode in a state its ``snapshot()`` returned.
         """
         ...
 
@@ -145,8 +109,11 @@ class World(Protocol):
         """Return the detector; ``fluents`` adds the numeric fluents to the facts."""
         ...
 
-    def executors(self) -> Mapping[str, Executor]:
-        """Return the scripted executor of every known operator, by operator name."""
+    def executor(self, action: Atom) -> Executor | None:
+        """Return the scripted executor of a ground action of the known domain (``None``: none).
+
+        One executor may serve every grounding of an operator, or each grounding its own.
+        """
         ...
 
     def pokes(self, obs: np.ndarray) -> Sequence[Poke]:

@@ -16,9 +16,9 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from pathlib import Path
 from typing import Any
 
-from cdi_rl.experiments.grid import RunSpec
 from cdi_rl.experiments.methods import Method, get_method
 from cdi_rl.experiments.runs import Outcome, RunResult, execute, write_result
+from cdi_rl.experiments.spec import RunSpec
 
 __all__ = ["BACKENDS", "run_local", "run_ray", "run_specs"]
 

@@ -24,9 +24,9 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from cdi_plan.problem import Goal
 from cdi_rl.configs import TrainConfig, config_to_dict
 from cdi_rl.envs import Detector
-from cdi_rl.envs.operators import Condition
 
 __all__ = ["HER_GOAL_SELECTION", "HER_SAMPLED_GOALS", "GoalTaskEnv", "train_her"]
 
@@ -49,7 +49,7 @@ class GoalTaskEnv(gym.Wrapper[Any, Any, Any, Any]):
     def __init__(
         self,
         env: gym.Env[Any, Any],
-        goal: Condition,
+        goal: Goal,
         n_features: int,
         reward: float = 1.0,
         detector: Detector | None = None,
@@ -118,10 +118,10 @@ def train_her(config: TrainConfig, out: str | Path) -> list[dict[str, float]]:
     import torch
     from stable_baselines3 import SAC, HerReplayBuffer
 
-    from cdi_rl.agent import sac_kwargs
-    from cdi_rl.experiments.methods import read_eval_csv
-    from cdi_rl.train import write_toml
-    from cdi_rl.train_callbacks import EvalCallback
+    from cdi_rl.learning.agent import sac_kwargs
+    from cdi_rl.learning.callbacks import EvalCallback
+    from cdi_rl.learning.eval_log import read_rows
+    from cdi_rl.learning.train import write_toml
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -148,13 +148,13 @@ def train_her(config: TrainConfig, out: str | Path) -> list[dict[str, float]]:
     summary = {"method": "her", "novelty": config.task.novelty, "steps": model.num_timesteps,
                "success_rate": last["success_rate"]}  # fmt: skip
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
-    return read_eval_csv(out / "eval.csv")
+    return read_rows(out / "eval.csv")
 
 
 def _goal_envs(config: TrainConfig, record: Path) -> tuple[Any, GoalTaskEnv, GoalTaskEnv]:
     """Return the goal machine, the training env (recording when asked) and the eval env."""
-    from cdi_rl.agent import feature_dim
-    from cdi_rl.task import make_task, make_task_env, task_machine
+    from cdi_rl.learning.agent import feature_dim
+    from cdi_rl.learning.task import make_task, make_task_env, task_machine
 
     task = make_task(config.task)
     rm = task_machine(task, config.rewards)
@@ -163,5 +163,5 @@ def _goal_envs(config: TrainConfig, record: Path) -> tuple[Any, GoalTaskEnv, Goa
     envs = []
     for sink in (record if config.task.record else None, None):
         inner = make_task_env(task, rm, terminate_on_dead=dead, record=sink)
-        envs.append(GoalTaskEnv(inner, task.goal, feature_dim(inner, rm), reward))
+        envs.append(GoalTaskEnv(inner, task.goal, feature_dim(inner, rm.n_states), reward))
     return rm, envs[0], envs[1]

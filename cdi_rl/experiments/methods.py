@@ -23,26 +23,22 @@ No torch at import: each method imports its learning code when it runs.
 
 from __future__ import annotations
 
-import csv
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 from cdi_plan.exceptions import InputError
-from cdi_rl.experiments.grid import RunSpec
+from cdi_rl.experiments.spec import RunSpec
+from cdi_rl.learning.eval_log import Row, read_rows, write_rows
 
 __all__ = [
     "Method",
-    "Row",
     "get_method",
     "method_names",
     "method_preset",
-    "read_eval_csv",
     "register_method",
 ]
 
-Row = dict[str, float]
-"""One evaluation: ``step``, ``success_rate`` and whatever else the method records."""
 RunFn = Callable[[RunSpec, Path], list[Row]]
 """``run(spec, out)`` -> the evaluation rows."""
 
@@ -96,42 +92,28 @@ def method_preset(name: str) -> str:
     return get_method(name).preset
 
 
-def read_eval_csv(path: Path) -> list[Row]:
-    """Read an ``eval.csv`` into rows of numbers (``step`` as an int; empty cells skipped)."""
-    with path.open(newline="", encoding="utf-8") as f:
-        rows = list(csv.DictReader(f))
-    out: list[Row] = []
-    for r in rows:
-        row: Row = {k: float(v) for k, v in r.items() if k != "step" and v not in ("", None)}
-        out.append({"step": int(r["step"]), **row})
-    return out
-
-
 def train_method(spec: RunSpec, out: Path) -> list[Row]:
-    """Run ``cdi_rl.train.train`` with the spec's config (resuming a checkpoint if any)."""
-    from cdi_rl.train import train
+    """Run ``cdi_rl.learning.train.train`` with the spec's config (resuming a checkpoint if any)."""
+    from cdi_rl.learning.train import train
 
     train(spec.config, out, resume=True, progress=None, tensorboard=False)
-    return read_eval_csv(out / "eval.csv")
+    return read_rows(out / "eval.csv")
 
 
 def cdi_method(spec: RunSpec, out: Path) -> list[Row]:
-    """Run the hybrid agent and CDI (``cdi_rl.adapt.adapt_run``) with the method's preset.
+    """Run the hybrid agent and CDI (``cdi_rl.cdi.adapt.adapt_run``) with the method's preset.
 
     Every method but ``her`` goes through the same loop (same world, executors, failure,
     imaginary domain, budget and stop at ``[cdi] eta``); the presets differ in the reward:
     ``bimodel`` ICM + imagined-plan machine, ``prm`` the machine without ICM, ``icm`` curiosity
     and the sparse ``β`` machine, ``sac`` the sparse machine alone.
     """
-    from cdi_rl.adapt import adapt_run
+    from cdi_rl.cdi.adapt import adapt_run
 
     keep = ("step", "success_rate", "mean_return", "mean_length", "train_success", "wall_s")
     rows = [{k: r[k] for k in keep if k in r} for r in adapt_run(spec.config, out)]
-    with (out / "eval.csv").open("w", newline="", encoding="utf-8") as f:
-        writer = csv.DictWriter(f, fieldnames=list(keep))
-        writer.writeheader()
-        writer.writerows(rows)
-    return read_eval_csv(out / "eval.csv")
+    write_rows(out / "eval.csv", rows, keep)
+    return read_rows(out / "eval.csv")
 
 
 def _her(spec: RunSpec, out: Path) -> list[Row]:

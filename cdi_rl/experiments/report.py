@@ -19,7 +19,6 @@ from pathlib import Path
 from typing import Any
 
 from cdi_rl.experiments.grid import Experiment
-from cdi_rl.experiments.methods import Row
 from cdi_rl.experiments.metrics import (
     Interval,
     MethodSummary,
@@ -28,6 +27,8 @@ from cdi_rl.experiments.metrics import (
     within_budget,
 )
 from cdi_rl.experiments.runs import RunResult
+from cdi_rl.learning.curves import pyplot, style_steps
+from cdi_rl.learning.eval_log import Row
 
 __all__ = ["RESULT_FIELDS", "plot_curves", "success_at", "summary_markdown", "write_report",
            "write_results_csv"]  # fmt: skip
@@ -146,14 +147,7 @@ def plot_curves(experiment: Experiment, results: Sequence[RunResult], path: Path
 
     :raises ImportError: matplotlib is missing (``pip install 'cdi[rl]'``).
     """
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        from matplotlib.ticker import FuncFormatter, MaxNLocator
-    except ImportError as err:
-        raise ImportError("curves.png needs matplotlib: pip install 'cdi[rl]'") from err
+    plt = pyplot()
     e = experiment
     rows, cols = len(e.worlds), len(e.novelties)
     width = max(3.2 * cols, 1.7 * len(e.methods))  # room for the legend's one row
@@ -167,12 +161,7 @@ def plot_curves(experiment: Experiment, results: Sequence[RunResult], path: Path
                 if runs:
                     handles[method] = _curve(ax, runs, method, f"C{k % 10}", e.budget)
             ax.set_title(f"{novelty}" if rows == 1 else f"{world}: {novelty}", fontsize=9)
-            ax.set_ylim(-0.05, 1.05)
-            ax.axhline(e.threshold, color="grey", lw=0.5, ls=":")
-            ax.set_xlabel("steps", fontsize=8)
-            ax.xaxis.set_major_locator(MaxNLocator(5))
-            ax.xaxis.set_major_formatter(FuncFormatter(_thousands))
-            ax.tick_params(labelsize=7)
+            style_steps(ax, e.threshold)
         axes[i][0].set_ylabel("success rate", fontsize=8)
     if handles:
         labels = [m for m in e.methods if m in handles]
@@ -202,11 +191,6 @@ def _curve(ax: Any, runs: Sequence[RunResult], method: str, color: str, budget: 
     (line,) = ax.step(steps, means, where="post", label=method, lw=1.2, color=color)
     ax.fill_between(steps, lows, highs, step="post", color=color, alpha=0.2)
     return line
-
-
-def _thousands(x: float, _pos: object) -> str:
-    """Format a step count as ``20k`` (``0`` and steps under 1,000 as they are)."""
-    return f"{x / 1000:g}k" if abs(x) >= 1000 else f"{x:g}"
 
 
 def success_at(rows: Sequence[Row], step: int) -> float:

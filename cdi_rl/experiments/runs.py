@@ -23,9 +23,10 @@ from typing import Any, Literal
 
 from cdi_plan.exceptions import CdiError, InputError
 from cdi_rl.configs import load_config
-from cdi_rl.experiments.grid import RunSpec
-from cdi_rl.experiments.methods import Method, Row
+from cdi_rl.experiments.methods import Method
 from cdi_rl.experiments.metrics import sr_post, t_adapt
+from cdi_rl.experiments.spec import RunSpec
+from cdi_rl.learning.eval_log import Row
 
 __all__ = [
     "RESULT_FILE",

@@ -16,7 +16,7 @@ from cdi_rl.automata import (
     satisfiable_literals,
 )
 from cdi_rl.ltl import TRUE, Not, Prop, atomics, conj, holds, parse, to_str
-from cdi_rl.plan_ltl import chain_formula, plan_formula
+from cdi_rl.ltl.plan import chain_formula, plan_formula
 
 from .ltl_strategies import A, B, all_traces, formulas, traces
 

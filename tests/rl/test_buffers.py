@@ -13,11 +13,12 @@ import torch
 from gymnasium import spaces
 
 from cdi_plan.model import Atom, State
-from cdi_rl.buffers import MachineReplayBuffer
 from cdi_rl.configs import ICMConfig, RewardsConfig
-from cdi_rl.curiosity import Curiosity
-from cdi_rl.reward_machine import RewardConfig, RewardMachine
-from cdi_rl.sample_rewards import DenseWaypoints, SampleRewards
+from cdi_rl.learning.buffer import MachineReplayBuffer
+from cdi_rl.learning.icm import Curiosity
+from cdi_rl.learning.rewards import DenseWaypoints, SampleRewards
+from cdi_rl.rm.machine import RewardConfig, RewardMachine
+from cdi_rl.rm.wrapper import MACHINE_STEP, MachineStep
 
 torch.set_num_threads(1)  # small nets: one thread is faster, and fair to the load
 
@@ -58,6 +59,14 @@ def make_buffer(
     )
 
 
+def step(u: int, u2: int, mask: int) -> MachineStep:
+    """The wrapper's record of one step of RM (never relabelled)."""
+    return MachineStep(
+        before=u, after=u2, mask=mask, reward=0.0, accepting=u2 in RM.accepting,
+        env_reward=0.0, state=State(), version=0, relabel=False, machine=RM,
+    )  # fmt: skip
+
+
 def put(
     buf: MachineReplayBuffer,
     u: int,
@@ -69,14 +78,13 @@ def put(
     env_terminated: bool = False,
     action: tuple[float, float] = (0.5, -0.5),
 ) -> None:
-    u2, _ = RM.step_mask(u, int(RM.masks(label[None, :])[0]))
+    mask = int(RM.masks(label[None, :])[0])
+    u2, _ = RM.step_mask(u, mask)
     obs = np.concatenate([pos, RM.one_hot(u)]).astype(np.float32)[None, :]
     nxt = np.concatenate([next_pos, RM.one_hot(u2)]).astype(np.float32)[None, :]
     done = truncated or env_terminated or u2 in RM.terminal
     info = {
-        "rm_state": u,
-        "rm_next_state": u2,
-        "rm_label_bits": label,
+        MACHINE_STEP: step(u, u2, mask),
         "env_terminated": env_terminated,
         "TimeLimit.truncated": truncated and not (env_terminated or u2 in RM.terminal),
     }
@@ -222,7 +230,7 @@ def test_crm_makes_a_truncated_transition_terminal_when_relabelled_into_acceptan
 def test_env_termination_falls_back_to_done_without_the_info_key() -> None:
     buf = make_buffer(EXTRINSIC)
     obs = np.concatenate([[0, 0, 0], RM.one_hot(0)]).astype(np.float32)[None, :]
-    info = {"rm_state": 0, "rm_next_state": 0, "rm_label_bits": bits(R)}
+    info = {MACHINE_STEP: step(0, 0, int(RM.masks(bits(R)[None, :])[0]))}
     buf.add(obs, obs, np.zeros((1, 2)), np.zeros(1), np.array([True]), [info])
     assert buf.env_terminated[0, 0]
 
@@ -246,9 +254,9 @@ def test_infos_without_machine_labels_are_rejected() -> None:
 
 
 def test_sac_trains_with_the_buffer_on_the_locked_task() -> None:
-    from cdi_rl.agent import make_agent
     from cdi_rl.configs import config_from_dict
-    from cdi_rl.task import make_task, make_task_env, task_machine
+    from cdi_rl.learning.agent import make_agent
+    from cdi_rl.learning.task import make_task, make_task_env, task_machine
 
     cfg = config_from_dict(
         {

@@ -14,12 +14,17 @@ from cdi_plan.io.pddl_files import read_domain
 from cdi_plan.io.transitions import iter_records
 from cdi_plan.model import Atom, parse_atom
 from cdi_plan.problem import Goal
-from cdi_rl.cdi import _abstract
-from cdi_rl.cli_adapt import main as adapt_main
+from cdi_plan.regress import regress
+from cdi_rl.cdi.discover import abstract
+from cdi_rl.cdi.hybrid import HybridAgent
+from cdi_rl.cdi.run_files import RunFiles
+from cdi_rl.cli.adapt import main as adapt_main
 from cdi_rl.configs import config_from_dict
 from cdi_rl.envs import Controllers
 from cdi_rl.envs.executors import Executor
-from cdi_rl.hybrid import DEFAULT_DOMAIN, HybridAgent, regress
+from cdi_rl.envs.pickplace.operators import OBJECT_TYPES, TASK_GOAL
+from cdi_rl.envs.pickplace.world import DOMAIN_FILE
+from cdi_rl.envs.registry import load_world
 
 pytestmark = pytest.mark.java
 
@@ -36,7 +41,7 @@ def tiny(novelty: str, steps: int = 200) -> object:
 
 
 def test_beta_regresses_the_rest_of_the_plan() -> None:
-    domain = read_domain(DEFAULT_DOMAIN)
+    domain = read_domain(DOMAIN_FILE)
     goal = Goal(frozenset({parse_atom("at(can,drop_bin)")}))
     failed = parse_atom("reach_drop(gripper,can,pick_bin,drop_bin)")
     beta = regress(domain, failed, (parse_atom("drop(gripper,can,drop_bin)"),), goal)
@@ -54,7 +59,7 @@ def test_a_short_cdi_run_writes_its_folder_and_reports_no_operator(tmp_path: Pat
     cfg = tiny("locked")
     # 200 steps: the pokes take half; repair tests (60 steps each) would take the rest
     cfg = replace(cfg, cdi=replace(cfg.cdi, test_repairs=False))  # type: ignore[attr-defined]
-    agent = HybridAgent(cfg, out=tmp_path)  # type: ignore[arg-type]
+    agent = HybridAgent(cfg, load_world("tabletop", "locked"), files=RunFiles(tmp_path))  # type: ignore[arg-type]
     result = agent.run(0)
     assert not result.success
     assert [s.action for s in result.steps][-1] == "(reach_drop gripper can pick_bin drop_bin)"
@@ -100,24 +105,24 @@ def test_knowledge_with_a_discovered_operator_solves_the_task_without_learning(
     tmp_path: Path,
 ) -> None:
     cfg = tiny("locked")
-    agent = HybridAgent(cfg, out=tmp_path)  # type: ignore[arg-type]
+    agent = HybridAgent(cfg, load_world("tabletop", "locked"), files=RunFiles(tmp_path))  # type: ignore[arg-type]
     # what CDI would hand back: fail first, then give the agent the operator it would discover
     first = agent.run(0, learn=False)
     assert not first.success and first.steps[-1].status == "timeout"
-    from cdi_rl.cdi import StretchIPT
-    from cdi_rl.envs.operators import Condition
+    from cdi_plan.problem import Goal
+    from cdi_rl.cdi.values import StretchIPT
 
     failed = parse_atom("reach_drop(gripper,can,pick_bin,drop_bin)")
     goal = regress(agent.knowledge.domain, failed, (parse_atom("drop(gripper,can,drop_bin)"),),
                    Goal(frozenset({parse_atom("at(can,drop_bin)")})))  # fmt: skip
     env_result = _failure(agent)
     ipt = StretchIPT(failed, "timeout", env_result.start, env_result.snapshot, goal, (),
-                     "tabletop", "locked", np.zeros(40))  # fmt: skip
-    op = _abstract(ipt, 40.0)
+                     np.zeros(40))  # fmt: skip
+    op = abstract(ipt, 40.0)
     stand_in = scripted_unlock_then_carry(Controllers())
-    ex = replace(stand_in, name=op.name, initiation=Condition(ipt.start.facts),
+    ex = replace(stand_in, name=op.name, initiation=Goal(ipt.start.facts),
                  termination=goal, action=parse_atom(op.name))  # fmt: skip
-    agent.knowledge.add(failed, op, ex)
+    agent.knowledge.add(failed, op, ex, OBJECT_TYPES)
     again = agent.run(0, learn=False)
     assert again.success, again.message
     names = [s.action.split()[0].strip("()") for s in again.steps]
@@ -126,10 +131,10 @@ def test_knowledge_with_a_discovered_operator_solves_the_task_without_learning(
 
 def _failure(agent: HybridAgent) -> object:
     from cdi_rl.envs import make_world, run_plan
-    from cdi_rl.envs.oracles import base_plan
+    from cdi_rl.envs.pickplace.oracles import base_plan
 
     env = make_world("tabletop", "locked").unwrapped
-    return run_plan(env, base_plan(), agent.detector, seed=0).failed
+    return run_plan(env, base_plan(), agent.detector, goal=TASK_GOAL, seed=0).failed
 
 
 def test_cdi_adapt_rejects_unknown_names() -> None:
@@ -156,24 +161,26 @@ class _NoExperience:
 def test_a_learned_step_attempted_too_long_is_failed_or_made_dearer() -> None:
     from cdi_plan.model import State, Transition
     from cdi_plan.planning.result import PlanResult, PlanStatus
-    from cdi_rl.cdi import StretchIPT, _Loop
-    from cdi_rl.envs.operators import Condition
-    from cdi_rl.envs.recording import OBJECT_TYPES
-    from cdi_rl.experience import Episode
+    from cdi_plan.problem import Goal
+    from cdi_rl.cdi.experience import Episode
+    from cdi_rl.cdi.loop import Loop
+    from cdi_rl.cdi.values import StretchIPT
+    from cdi_rl.envs.pickplace.operators import OBJECT_TYPES
+    from cdi_rl.envs.pickplace.world import FRAMES
 
     def facts(*atoms: str) -> frozenset:  # type: ignore[type-arg]
         return frozenset(parse_atom(a) for a in atoms)
 
     s_f = facts("at_gripper(gripper,pick_bin)", "grasped(can)", "locked(door)")
     away = facts("grasped(can)", "locked(door)")
-    goal = Condition(facts("at_gripper(gripper,drop_bin)", "grasped(can)"),
+    goal = Goal(facts("at_gripper(gripper,drop_bin)", "grasped(can)"),
                      facts("at_gripper(gripper,pick_bin)"))  # fmt: skip
     ipt = StretchIPT(parse_atom("reach_drop(gripper,can,pick_bin,drop_bin)"), "timeout",
-                     State(s_f), None, goal, (), "tabletop", "locked", np.zeros(40))  # fmt: skip
+                     State(s_f), None, goal, (), np.zeros(40))  # fmt: skip
     leave = parse_atom("not-at_gripper(gripper,pick_bin)")
     other = parse_atom("drop(gripper,can,pick_bin)")
 
-    def run(experienced: bool, alternative: bool) -> tuple[_Loop, object]:
+    def run(experienced: bool, alternative: bool) -> tuple[Loop, object]:
         def planner(domain: object, problem: object) -> PlanResult:
             op = domain.operator("not-at_gripper")  # type: ignore[attr-defined]
             if ("gripper", "pick_bin") not in op.excluded:
@@ -184,7 +191,8 @@ def test_a_learned_step_attempted_too_long_is_failed_or_made_dearer() -> None:
 
         cfg = replace(tiny("locked"), cdi=replace(tiny("locked").cdi, patience=250))  # type: ignore[attr-defined]
         exp = _NoExperience()
-        loop = _Loop(ipt, read_domain(DEFAULT_DOMAIN), cfg, OBJECT_TYPES, (), exp, planner)  # type: ignore[arg-type]
+        loop = Loop(ipt, read_domain(DOMAIN_FILE), cfg, object_types=OBJECT_TYPES,  # type: ignore[arg-type]
+                    frames=FRAMES, experience=exp, planner=planner)  # type: ignore[arg-type]  # fmt: skip
         # a learned "leave": from the pick bin itself, or only from the drop bin (so leaving
         # the pick bin is the learner's generalisation, never experienced)
         start = (
@@ -218,7 +226,7 @@ def test_a_learned_step_attempted_too_long_is_failed_or_made_dearer() -> None:
 
 
 def test_novelties_one_after_another_write_one_report(tmp_path: Path) -> None:
-    from cdi_rl.adapt import adapt
+    from cdi_rl.cdi.adapt import adapt
 
     config = tiny("locked", steps=120)
     report = adapt(config, tmp_path, ["base", "lightoff"], reset_between=True)  # type: ignore[arg-type]
@@ -236,10 +244,12 @@ def test_novelties_one_after_another_write_one_report(tmp_path: Path) -> None:
 def test_a_hypothesis_attempted_too_long_gets_dearer() -> None:
     from cdi_plan.model import State, Transition
     from cdi_plan.planning.result import PlanResult, PlanStatus
-    from cdi_rl.cdi import StretchIPT, _Loop
-    from cdi_rl.envs.operators import Condition
-    from cdi_rl.envs.recording import OBJECT_TYPES
-    from cdi_rl.experience import Episode
+    from cdi_plan.problem import Goal
+    from cdi_rl.cdi.experience import Episode
+    from cdi_rl.cdi.loop import Loop
+    from cdi_rl.cdi.values import StretchIPT
+    from cdi_rl.envs.pickplace.operators import OBJECT_TYPES
+    from cdi_rl.envs.pickplace.world import FRAMES
 
     def facts(*atoms: str) -> frozenset:  # type: ignore[type-arg]
         return frozenset(parse_atom(a) for a in atoms)
@@ -247,10 +257,10 @@ def test_a_hypothesis_attempted_too_long_gets_dearer() -> None:
     s_f = facts("at_gripper(gripper,pick_bin)", "grasped(can)", "locked(door)", "light_on")
     unlocked = facts("at_gripper(gripper,pick_bin)", "grasped(can)", "light_on")
     at_drop = facts("at_gripper(gripper,drop_bin)", "grasped(can)", "light_on")
-    goal = Condition(facts("at_gripper(gripper,drop_bin)", "grasped(can)"),
+    goal = Goal(facts("at_gripper(gripper,drop_bin)", "grasped(can)"),
                      facts("at_gripper(gripper,pick_bin)"))  # fmt: skip
     failed = parse_atom("reach_drop(gripper,can,pick_bin,drop_bin)")
-    ipt = StretchIPT(failed, "timeout", State(s_f), None, goal, (), "tabletop", "locked",
+    ipt = StretchIPT(failed, "timeout", State(s_f), None, goal, (),
                      np.zeros(40))  # fmt: skip
     hyp = Atom("reach_drop-if-not-locked-door")
     plan = (parse_atom("not-locked(door)"), hyp)
@@ -260,7 +270,8 @@ def test_a_hypothesis_attempted_too_long_gets_dearer() -> None:
 
     cfg = replace(tiny("locked"), cdi=replace(tiny("locked").cdi, patience=150))  # type: ignore[attr-defined]
     exp = _NoExperience()
-    loop = _Loop(ipt, read_domain(DEFAULT_DOMAIN), cfg, OBJECT_TYPES, (), exp, planner)  # type: ignore[arg-type]
+    loop = Loop(ipt, read_domain(DOMAIN_FILE), cfg, object_types=OBJECT_TYPES,  # type: ignore[arg-type]
+                    frames=FRAMES, experience=exp, planner=planner)  # type: ignore[arg-type]  # fmt: skip
     loop.imaginary.observe(Transition(State(s_f), State(unlocked), cost=4))
     loop.replan()
     before = loop.imaginary.domain().operator(hyp.name).cost
@@ -287,12 +298,12 @@ def test_repair_tests_refute_where_the_operator_still_fails_and_confirm_where_it
     from cdi_plan.hypotheses import literal_name
     from cdi_plan.imaginary import ImaginaryDomain
     from cdi_plan.model import State, Transition
-    from cdi_rl.cdi import RepairTests
+    from cdi_rl.cdi.repairs import RepairTests
     from cdi_rl.envs import make_world, run_plan
-    from cdi_rl.envs.oracles import base_plan
-    from cdi_rl.envs.recording import OBJECT_TYPES
+    from cdi_rl.envs.pickplace.operators import OBJECT_TYPES
+    from cdi_rl.envs.pickplace.oracles import base_plan
 
-    agent = HybridAgent(tiny("locked"))  # type: ignore[arg-type]
+    agent = HybridAgent(tiny("locked"), load_world("tabletop", "locked"))  # type: ignore[arg-type]
     failed = parse_atom("reach_drop(gripper,can,pick_bin,drop_bin)")
     executor = agent._executor(failed)
     failure = _failure(agent)
@@ -306,7 +317,7 @@ def test_repair_tests_refute_where_the_operator_still_fails_and_confirm_where_it
     assert lowered == s_f | {parse_atom("at(can,pick_bin)")}
 
     def sigma_im() -> ImaginaryDomain:
-        im = ImaginaryDomain(read_domain(DEFAULT_DOMAIN), object_types=OBJECT_TYPES)
+        im = ImaginaryDomain(read_domain(DOMAIN_FILE), object_types=OBJECT_TYPES)
         im.fail(failed, State(s_f))
         im.observe(Transition(State(s_f), State(unlocked), cost=5))  # something unlocked it
         im.observe(Transition(State(s_f), State(lowered), cost=1))
@@ -333,7 +344,7 @@ def test_repair_tests_refute_where_the_operator_still_fails_and_confirm_where_it
     # where nothing blocks the way the same executor reaches β: confirmed
     im = sigma_im()
     base = make_world("tabletop", "base").unwrapped
-    run_plan(base, base_plan()[:2], agent.detector, seed=0)
+    run_plan(base, base_plan()[:2], agent.detector, goal=TASK_GOAL, seed=0)
     tests = RepairTests(im, failed, executor, lambda: make_world("tabletop", "base").unwrapped,
                         agent.detector, base.snapshot)  # type: ignore[attr-defined]  # fmt: skip
     tests.watch(unlocked)
@@ -348,13 +359,13 @@ def test_a_repair_runs_on_the_known_executor_after_the_operator_that_prepares_it
     tmp_path: Path,
 ) -> None:
     from cdi_plan.hypotheses import hypothesis_operator
-    from cdi_rl.cdi import StretchIPT
+    from cdi_plan.problem import Goal
+    from cdi_rl.cdi.knowledge import Knowledge
+    from cdi_rl.cdi.values import StretchIPT
     from cdi_rl.envs import make_world
-    from cdi_rl.envs.observation import field_slice
-    from cdi_rl.envs.operators import Condition
-    from cdi_rl.hybrid import Knowledge
+    from cdi_rl.envs.pickplace.observation import field_slice
 
-    agent = HybridAgent(tiny("locked"))  # type: ignore[arg-type]
+    agent = HybridAgent(tiny("locked"), load_world("tabletop", "locked"))  # type: ignore[arg-type]
     failed = parse_atom("reach_drop(gripper,can,pick_bin,drop_bin)")
     failure = _failure(agent)
     world = make_world("tabletop", "locked").unwrapped
@@ -370,16 +381,16 @@ def test_a_repair_runs_on_the_known_executor_after_the_operator_that_prepares_it
     known = agent.knowledge.domain.operator("reach_drop")
     repair = hypothesis_operator(known, failed, (parse_atom("locked(door)"), False),
                                  name="reach_drop-if-not-locked-door", extra_cost=0)  # fmt: skip
-    goal = Condition(repair.precondition, repair.negative_precondition)
+    goal = Goal(repair.precondition, repair.negative_precondition)
     ipt = StretchIPT(failed, "timeout", failure.start, failure.snapshot, goal, (),  # type: ignore[attr-defined]
-                     "tabletop", "locked", np.zeros(40))  # fmt: skip
-    op = _abstract(ipt, 30.0, repair)
+                     np.zeros(40))  # fmt: skip
+    op = abstract(ipt, 30.0, repair)
     assert op.name == "not-locked-door-discovered"
     assert op.delete == {parse_atom("locked(door)")} and not op.add
-    ex = Executor(op.name, Condition(ipt.start.facts), unlock_and_return, goal, 100,
+    ex = Executor(op.name, Goal(ipt.start.facts), unlock_and_return, goal, 100,
                   parse_atom(op.name))  # fmt: skip
-    agent.knowledge.add(failed, op, ex)
-    agent.knowledge.add_repair(repair, "reach_drop")
+    agent.knowledge.add(failed, op, ex, OBJECT_TYPES)
+    agent.knowledge.add_repair(repair, "reach_drop", OBJECT_TYPES)
     again = agent.run(0, learn=False)
     assert again.success, again.message
     names = [s.action.split()[0].strip("()") for s in again.steps]

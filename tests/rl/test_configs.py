@@ -122,7 +122,7 @@ def test_not_toml_and_missing_file(tmp_path: Path) -> None:
 
 
 def test_written_config_loads_back_equal(tmp_path: Path) -> None:
-    from cdi_rl.train import write_toml
+    from cdi_rl.learning.train import write_toml
 
     c = config_from_dict(
         {"sac": {"net_arch": [8], "ent_coef": 0.1}, "rewards": {"intrinsic_weight": 0.5}},
@@ -140,7 +140,8 @@ def test_ent_coef_accepts_auto_or_a_number() -> None:
 
 def test_importing_configs_loads_no_torch_and_cdi_rl_loads_no_sb3() -> None:
     code = (
-        "import sys, cdi_plan, cdi_rl, cdi_rl.configs, cdi_rl.sample_rewards, cdi_rl.task\n"
+        "import sys, cdi_plan, cdi_rl, cdi_rl.configs, cdi_rl.learning.rewards\n"
+        "import cdi_rl.learning.task\n"
         "print(sorted(m for m in ('torch', 'stable_baselines3') if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from cdi_rl.configs import ICMConfig
-from cdi_rl.curiosity import ICM, Curiosity, RunningScale
+from cdi_rl.learning.icm import ICM, Curiosity, RunningScale
 
 torch.set_num_threads(1)  # small nets: one thread is faster, and fair to the load
 

@@ -7,22 +7,25 @@ import pytest
 from gymnasium import spaces
 
 from cdi_plan.model import State, parse_atom
-from cdi_rl.buffers import MachineReplayBuffer
+from cdi_rl.cdi.experience import Entry, Experience, Waypoints
 from cdi_rl.configs import RewardsConfig
 from cdi_rl.envs import Detector, make_world, run_plan
-from cdi_rl.envs.detector import DetectorConfig
-from cdi_rl.envs.oracles import base_plan, oracle_plan
-from cdi_rl.experience import Entry, Experience, Waypoints
-from cdi_rl.reward_machine import RewardMachine
-from cdi_rl.sample_rewards import DenseWaypoints, SampleRewards
-from cdi_rl.wrappers import RewardMachineWrapper
+from cdi_rl.envs.perception import Perceive
+from cdi_rl.envs.pickplace.detector import DetectorConfig
+from cdi_rl.envs.pickplace.operators import TASK_GOAL
+from cdi_rl.envs.pickplace.oracles import base_plan, oracle_plan
+from cdi_rl.envs.pickplace.world import FRAMES
+from cdi_rl.learning.buffer import MachineReplayBuffer
+from cdi_rl.learning.rewards import DenseWaypoints, SampleRewards
+from cdi_rl.rm.machine import RewardMachine
+from cdi_rl.rm.wrapper import MACHINE_STEP, MachineStep, RewardMachineWrapper, machine_step
 
 FACTS = Detector(config=DetectorConfig(fluents=False))
 
 
 def test_segments_chain_and_costs_add_up() -> None:
-    env = Experience(make_world("tabletop", "base").unwrapped, FACTS)
-    result = run_plan(env, base_plan(), FACTS, seed=3)
+    env = Experience(Perceive(make_world("tabletop", "base").unwrapped, FACTS))
+    result = run_plan(env, base_plan(), FACTS, goal=TASK_GOAL, seed=3)
     (episode,) = env.pop(close=True)
     assert result.success
     assert episode.steps == result.steps
@@ -35,18 +38,18 @@ def test_segments_chain_and_costs_add_up() -> None:
 
 
 def test_waypoint_of_the_lock_is_where_the_oracle_unlocked() -> None:
-    env = Experience(make_world("tabletop", "locked").unwrapped, FACTS)
-    run_plan(env, oracle_plan("locked"), FACTS, seed=0)
+    env = Experience(Perceive(make_world("tabletop", "locked").unwrapped, FACTS))
+    run_plan(env, oracle_plan("locked"), FACTS, goal=TASK_GOAL, seed=0)
     lock = parse_atom("locked(door)")
-    found = Waypoints().waypoint(env.entries, frozenset(), frozenset({lock}))
+    found = Waypoints.of(FRAMES).waypoint(env.entries, frozenset(), frozenset({lock}))
     assert found is not None
     frame, point = found
     obs, _ = env.reset(seed=0)
     zone = obs[33:36]  # lock_zone centre
     assert frame == "gripper"
     assert np.max(np.abs(point - zone)) <= 0.031 + 1e-6  # on the zone's surface
-    assert Waypoints().waypoint(env.entries, frozenset({parse_atom("open(door)")}) | {lock},
-                                frozenset()) is None  # fmt: skip
+    opened = frozenset({parse_atom("open(door)")}) | {lock}
+    assert Waypoints.of(FRAMES).waypoint(env.entries, opened, frozenset()) is None
 
 
 def test_waypoint_picks_the_tightest_frame() -> None:
@@ -58,10 +61,10 @@ def test_waypoint_picks_the_tightest_frame() -> None:
         obs[0:3] = rng.uniform(-0.3, 0.3, 3)  # the can is somewhere else each time
         obs[8:11] = (0.0, 0.0, -0.01)  # but always right under the gripper
         entries.append(Entry(frozenset(), frozenset({near}), obs))
-    frame, point = Waypoints().waypoint(entries, frozenset({near}), frozenset())  # type: ignore[misc]
+    frame, point = Waypoints.of(FRAMES).waypoint(entries, frozenset({near}), frozenset())  # type: ignore[misc]
     assert frame == "can-gripper"
     np.testing.assert_allclose(point, [0.0, 0.0, -0.01])
-    pts, legs, cols = Waypoints().for_steps(entries, [(frozenset({near}), frozenset()),
+    pts, legs, cols = Waypoints.of(FRAMES).for_steps(entries, [(frozenset({near}), frozenset()),
                                                       (frozenset({parse_atom("p")}), frozenset())],
                                             np.zeros(40))  # fmt: skip
     assert cols[0] == (8, 9, 10) and np.isnan(pts[1]).all() and legs[1] == 1.0
@@ -92,8 +95,9 @@ def test_buffer_relabels_stored_states_with_a_new_machine() -> None:
         rewards=SampleRewards(first, cfg, 0.9), feature_dim=2, slots=slots,
     )  # fmt: skip
     q = State(frozenset({parse_atom("q")}))
-    info = {"rm_state": 0, "rm_next_state": 0, "rm_label_bits": np.zeros(1, bool),
-            "symbolic_state": q, "rm_version": 0}  # fmt: skip
+    info = {MACHINE_STEP: MachineStep(before=0, after=0, mask=0, reward=0.0, accepting=False,
+                                      env_reward=0.0, state=q, version=0, relabel=True,
+                                      machine=first)}  # fmt: skip
     o = np.zeros((1, 2 + slots), np.float32)
     buf.add(o, o, np.zeros((1, 1)), np.zeros(1), np.zeros(1), [info])
     assert buf._get_samples(np.array([0])).rewards.item() == 0.0  # q means nothing to "p"
@@ -120,7 +124,8 @@ def test_wrapper_keeps_its_observation_space_when_the_machine_changes() -> None:
     assert env.observation_space == space
     obs, _ = env.reset(seed=0)
     _, _, _, _, info = env.step(np.zeros(4))
-    assert info["rm_version"] == 1 and isinstance(info["symbolic_state"], State)
+    done = machine_step(info)
+    assert done.version == 1 and done.relabel and isinstance(done.state, State)
     with pytest.raises(ValueError, match="slots"):
         env.set_machine(chain("a", "b", "c", "d", "e", "f"))
 
@@ -130,7 +135,7 @@ def test_wrapper_keeps_its_observation_space_when_the_machine_changes() -> None:
     [("locked", {"lock"}), ("lightoff", {"switch"}), ("hole", {"hole"}), ("base", set())],
 )
 def test_landmarks_are_the_perceived_objects(novelty: str, marks: set[str]) -> None:
-    from cdi_rl.exploration import landmarks
+    from cdi_rl.envs.pickplace.pokes import landmarks
 
     obs, _ = make_world("tabletop", novelty).reset(seed=0)
     assert set(landmarks(obs)) == marks | {"pick_bin", "drop_bin"}
@@ -138,10 +143,10 @@ def test_landmarks_are_the_perceived_objects(novelty: str, marks: set[str]) -> N
 
 def test_a_poke_of_the_lock_zone_unlocks_the_door_and_the_same_pokes_everywhere() -> None:
     from cdi_rl.envs import Controllers
-    from cdi_rl.exploration import pokes
+    from cdi_rl.envs.pickplace.pokes import pokes
 
     env = make_world("tabletop", "locked").unwrapped
-    failed = run_plan(env, base_plan(), FACTS, seed=0).failed
+    failed = run_plan(env, base_plan(), FACTS, goal=TASK_GOAL, seed=0).failed
     assert failed is not None
     obs, _ = env.reset(options={"snapshot": failed.snapshot})
     all_pokes = list(pokes(obs))
@@ -162,6 +167,6 @@ def test_a_tie_between_frames_goes_to_the_one_about_the_checkpoint() -> None:
     obs[0:3] = (0.3, 0.05, 0.16)  # one poke: the gripper here ...
     obs[4:7] = (0.3, 0.05, 0.04)  # ... the can fell through the hole below it
     entries = [Entry(frozenset(), frozenset({at}), obs)] * 2
-    frame, point = Waypoints().waypoint(entries, frozenset({at}), frozenset())  # type: ignore[misc]
+    frame, point = Waypoints.of(FRAMES).waypoint(entries, frozenset({at}), frozenset())  # type: ignore[misc]
     assert frame == "can"
     np.testing.assert_allclose(point, [0.3, 0.05, 0.04])

@@ -8,7 +8,7 @@ import pytest
 from click.testing import CliRunner
 
 from cdi_plan.exceptions import InputError
-from cdi_rl.experiments.cli import main
+from cdi_rl.cli.experiment import main
 from cdi_rl.experiments.grid import load_experiment
 from cdi_rl.experiments.methods import get_method, method_names
 
@@ -134,7 +134,7 @@ def test_the_cli_and_backends_load_no_torch_sb3_or_ray() -> None:
     import sys
 
     code = (
-        "import sys, cdi_rl.experiments.cli, cdi_rl.experiments.backends\n"
+        "import sys, cdi_rl.cli.experiment, cdi_rl.experiments.backends\n"
         "print(sorted(m for m in ('torch', 'stable_baselines3', 'ray') if m in sys.modules))"
     )
     out = subprocess.run(

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from cdi_rl.cli.experiment import main, pending_runs
 from cdi_rl.configs import TaskConfig, config_from_dict
-from cdi_rl.experiments.cli import main, pending_runs
 from cdi_rl.experiments.grid import load_experiment
 from cdi_rl.experiments.methods import get_method
 from cdi_rl.experiments.runs import RunResult, execute, run_status
-from cdi_rl.train import train
+from cdi_rl.learning.train import train
 
 TINY = """\
 name = "tiny"
@@ -156,15 +156,15 @@ def test_the_ray_backend_gives_the_same_rows(grid: tuple[Path, Path], tmp_path: 
 
 
 def test_the_her_goal_env() -> None:
-    from cdi_rl.agent import feature_dim
     from cdi_rl.experiments.her import GoalTaskEnv
-    from cdi_rl.task import make_task, make_task_env, task_machine
+    from cdi_rl.learning.agent import feature_dim
+    from cdi_rl.learning.task import make_task, make_task_env, task_machine
 
     config = config_from_dict({}, method="sac")
     task = make_task(TaskConfig(novelty="hole"))
     rm = task_machine(task, config.rewards)
     inner = make_task_env(task, rm)
-    env = GoalTaskEnv(inner, task.goal, feature_dim(inner, rm), reward=2.0)
+    env = GoalTaskEnv(inner, task.goal, feature_dim(inner, rm.n_states), reward=2.0)
     obs, _ = env.reset()
     # hole: drop's effects (at can drop_bin) (gripper_open gripper) (not grasped) (not near)
     assert [str(a) for a in env.positive] == ["(at can drop_bin)", "(gripper_open gripper)"]

@@ -10,11 +10,12 @@ from click.testing import CliRunner
 
 from cdi_plan.exceptions import InputError
 from cdi_plan.model import Atom, FluentMap, State
-from cdi_rl.labeling import LabelingFunction, UnknownAtomWarning
+from cdi_rl.cli.rm import main as rm_cli
 from cdi_rl.ltl import Compare, Prop, parse, to_str
-from cdi_rl.reward_machine import PotentialShaping, RewardConfig, RewardMachine
-from cdi_rl.rm_cli import main as rm_cli
-from cdi_rl.rm_io import from_dict, read_json, to_dict, to_dot, write_json
+from cdi_rl.rm.io import from_dict, read_json, to_dict, to_dot, write_json
+from cdi_rl.rm.labelling import LabelingFunction, UnknownAtomWarning
+from cdi_rl.rm.machine import RewardConfig, RewardMachine
+from cdi_rl.rm.shaping import PotentialShaping, machine_shaping, machine_values
 
 
 def S(*facts, **fluents):
@@ -120,9 +121,9 @@ def test_counterfactual_with_more_than_62_atoms():
 def test_value_iteration_closed_form():
     goal_only = RewardMachine.from_plan(PLAN, config=RewardConfig(checkpoint=0, goal=1))
     gamma = 0.9
-    v = goal_only.values(gamma)
+    v = machine_values(goal_only, gamma)
     assert v == pytest.approx([gamma**2, gamma, 1.0, 0.0, 0.0])
-    paid = RewardMachine.from_plan(PLAN, config=CONFIG).values(gamma)
+    paid = machine_values(RewardMachine.from_plan(PLAN, config=CONFIG), gamma)
     assert paid[2] == pytest.approx(14.0)
     assert paid[1] == pytest.approx(2.0 + gamma * 14.0)
     assert paid[0] == pytest.approx(1.0 + gamma * paid[1])
@@ -131,25 +132,25 @@ def test_value_iteration_closed_form():
 def test_shaping_sign_and_discount_algebra(rm):
     gamma = 0.95
     for sign, factor in ((-1, 2.0), (1, 0.0)):
-        shaping = rm.shaping(gamma=gamma, sign=sign)
+        shaping = machine_shaping(rm, gamma=gamma, sign=sign)
         for (u, v), r in rewards_by_edge(rm).items():
             if v == u + 1 and v in (1, 2, 3):  # the optimal progress edges
                 assert r + shaping.reward(u, v) == pytest.approx(factor * r)
-    assert rm.shaping(gamma=gamma, sign=-1).potential[3] == 0.0  # terminal states: Φ = 0
-    distance = rm.shaping(gamma=1.0, sign=-1, potential="distance", scale=0.5)
+    assert machine_shaping(rm, gamma=gamma, sign=-1).potential[3] == 0.0  # terminal states: Φ = 0
+    distance = machine_shaping(rm, gamma=1.0, sign=-1, potential="distance", scale=0.5)
     assert distance.potential == (-1.5, -1.0, -0.5, 0.0, 0.0)
     with pytest.raises(ValueError, match="sign"):
-        rm.shaping(gamma=gamma, sign=0.5)
+        machine_shaping(rm, gamma=gamma, sign=0.5)
     with pytest.raises(TypeError):
-        rm.shaping(gamma=gamma)  # the sign is never implicit
+        machine_shaping(rm, gamma=gamma)  # the sign is never implicit
     with pytest.raises(ValueError, match="potential"):
-        rm.shaping(gamma=gamma, sign=1, potential="depth")
+        machine_shaping(rm, gamma=gamma, sign=1, potential="depth")
 
 
 def test_shaping_telescopes_over_an_episode(rm):
     """sum_t gamma^t F_t = gamma^T Phi(u_T) - Phi(u_0): the shaped optimum is the unshaped one."""
     gamma = 0.9
-    shaping = rm.shaping(gamma=gamma, sign=-1, gamma_vi=0.5, scale=3.0)
+    shaping = machine_shaping(rm, gamma=gamma, sign=-1, gamma_vi=0.5, scale=3.0)
     visited, _ = rm.run([S("k"), S("k", "a"), S("k"), S("k", "b"), S("k", "c")])
     total = sum(gamma**t * shaping.reward(u, v) for t, (u, v) in enumerate(pairwise(visited)))
     T = len(visited) - 1
@@ -165,11 +166,11 @@ def test_config_and_value_iteration_errors(rm):
     with pytest.raises(ValueError, match="growth"):
         RewardConfig(growth=0)
     with pytest.raises(ValueError, match="gamma"):
-        rm.values(1.5)
+        machine_values(rm, 1.5)
 
 
 def test_incomplete_machines_are_reported():
-    from cdi_rl.reward_machine import RMEdge
+    from cdi_rl.rm.machine import RMEdge
 
     a = parse("a")
     machine = RewardMachine(
@@ -297,8 +298,8 @@ def test_reward_machine_modules_load_neither_torch_nor_gymnasium():
     import sys
 
     code = (
-        "import sys, cdi_rl.ltl, cdi_rl.automata, cdi_rl.plan_ltl, cdi_rl.reward_machine, "
-        "cdi_rl.labeling, cdi_rl.rm_io; "
+        "import sys, cdi_rl.ltl, cdi_rl.automata, cdi_rl.ltl.plan, cdi_rl.rm.machine, "
+        "cdi_rl.rm.labelling, cdi_rl.rm.io; "
         "print(sorted(m for m in ('torch', 'gymnasium', 'flloat') if m in sys.modules))"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

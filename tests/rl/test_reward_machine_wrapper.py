@@ -9,9 +9,10 @@ from gymnasium import spaces  # noqa: E402
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 from cdi_plan.model import Atom, FluentMap, State  # noqa: E402
-from cdi_rl.labeling import UnknownAtomWarning  # noqa: E402
-from cdi_rl.reward_machine import RewardConfig, RewardMachine  # noqa: E402
-from cdi_rl.wrappers import RewardMachineWrapper  # noqa: E402
+from cdi_rl.rm.labelling import UnknownAtomWarning  # noqa: E402
+from cdi_rl.rm.machine import RewardConfig, RewardMachine  # noqa: E402
+from cdi_rl.rm.shaping import machine_shaping  # noqa: E402
+from cdi_rl.rm.wrapper import RewardMachineWrapper, machine_step  # noqa: E402
 
 
 class Corridor(gym.Env):
@@ -89,7 +90,6 @@ def test_episode_along_the_plan():
     env = RewardMachineWrapper(Corridor(), rm, ZoneDetector(), env_reward_scale=0.5)
     obs, info = env.reset(seed=0)
     assert obs.shape == (1 + rm.n_states,) and obs[1 + rm.initial] == 1.0
-    assert info["rm_state"] == rm.initial
     rewards, ends = [], []
     for action in (2.0, 3.0, 3.0):  # x = 3 (a), 6 (b), 9 (c)
         obs, reward, terminated, _, info = env.step(np.array([action], np.float32))
@@ -97,22 +97,25 @@ def test_episode_along_the_plan():
         ends.append(terminated)
     assert rewards == pytest.approx([1.0 - 0.5, 1.0 - 0.5, 6.0 - 0.5])
     assert ends == [False, False, True]
-    assert info["rm_accepting"] and info["rm_next_state"] in rm.accepting
-    assert info["rm_label"] == ("(in c)", "floor") or set(info["rm_label"]) == {"(in c)", "floor"}
-    assert info["rm_label_bits"].dtype == bool and info["env_reward"] == -1.0
-    assert obs[1 + info["rm_next_state"]] == 1.0 and obs[1:].sum() == 1.0
+    step = machine_step(info)
+    assert step.accepting and step.after in rm.accepting and step.before == 2
+    assert set(step.label) == {"(in c)", "floor"}
+    assert step.label_bits.dtype == bool and step.env_reward == -1.0
+    assert step.reward == pytest.approx(rewards[-1])
+    assert obs[1 + step.after] == 1.0 and obs[1:].sum() == 1.0
 
 
 def test_dead_state_ends_the_episode_and_shaping_is_added():
     rm = machine(violation=-3.0)
-    shaping = rm.shaping(gamma=0.9, sign=-1, potential="distance")
+    shaping = machine_shaping(rm, gamma=0.9, sign=-1, potential="distance")
     env = RewardMachineWrapper(Corridor(), rm, ZoneDetector(), shaping=shaping)
     env.reset()
     _, reward, terminated, _, info = env.step(np.array([2.0], np.float32))  # reach a
     assert reward == pytest.approx(1.0 + shaping.reward(0, 1))
     _, reward, terminated, _, info = env.step(np.array([-3.0], np.float32))  # x = 0: off floor
-    assert info["rm_next_state"] in rm.dead and terminated
-    assert reward == pytest.approx(-3.0 + shaping.reward(1, info["rm_next_state"]))
+    after = machine_step(info).after
+    assert after in rm.dead and terminated
+    assert reward == pytest.approx(-3.0 + shaping.reward(1, after))
     keep = RewardMachineWrapper(Corridor(), rm, ZoneDetector(), terminate_on_dead=False)
     keep.reset()
     keep.step(np.array([-3.0], np.float32))
@@ -130,7 +133,7 @@ def test_empty_plan_ends_at_the_first_step():
 def test_misuse_is_refused():
     rm = machine()
     with pytest.raises(ValueError, match="another machine"):
-        other = RewardMachine.from_formula("F a").shaping(gamma=0.9, sign=-1)
+        other = machine_shaping(RewardMachine.from_formula("F a"), gamma=0.9, sign=-1)
         RewardMachineWrapper(Corridor(), rm, ZoneDetector(), shaping=other)
 
     class Discrete(Corridor):

@@ -7,8 +7,8 @@ import pytest
 from click.testing import CliRunner
 
 from cdi_plan.model import FluentMap, State, parse_atom
-from cdi_rl.rm_cli import main
-from cdi_rl.rm_io import read_json
+from cdi_rl.cli.rm import main
+from cdi_rl.rm.io import read_json
 
 ROOT = Path(__file__).parent.parent.parent
 

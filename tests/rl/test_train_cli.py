@@ -13,9 +13,9 @@ import torch
 from click.testing import CliRunner
 
 from cdi_plan.io.transitions import iter_records
-from cdi_rl.cli_train import main
+from cdi_rl.cli.train import main
 from cdi_rl.configs import config_from_dict, load_config
-from cdi_rl.train import load_policy, train
+from cdi_rl.learning.train import load_policy, train
 
 TINY = """
 [sac]

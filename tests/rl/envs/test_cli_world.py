@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from cdi_rl.cli_world import main
+from cdi_rl.cli.world import main
 
 
 def _run(*args: str) -> tuple[int, str, str]:
@@ -55,7 +55,7 @@ def test_record_labelled(tmp_path: Path) -> None:
 
 def test_module_runs_as_a_script() -> None:
     proc = subprocess.run(
-        [sys.executable, "-m", "cdi_rl.cli_world", "--novelty", "lightoff", "--oracle"],
+        [sys.executable, "-m", "cdi_rl.cli.world", "--novelty", "lightoff", "--oracle"],
         capture_output=True, text=True, timeout=60, check=False,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr

@@ -9,8 +9,10 @@ import pytest
 
 pytest.importorskip("robosuite")
 
+from cdi_rl.cdi.hybrid import HybridAgent
+from cdi_rl.cdi.run_files import RunFiles
 from cdi_rl.configs import config_from_dict
-from cdi_rl.hybrid import HybridAgent
+from cdi_rl.envs.registry import load_world
 
 pytestmark = [pytest.mark.robosuite, pytest.mark.java]
 
@@ -35,7 +37,7 @@ def test_the_whole_loop_runs_on_robosuite(novelty: str, tmp_path: Path) -> None:
             "cdi": {"prior_episodes": 1},
         }
     )
-    agent = HybridAgent(config, out=tmp_path)
+    agent = HybridAgent(config, load_world("robosuite", novelty), files=RunFiles(tmp_path))
     result = agent.run(0)
     assert result.steps[-1].action.split()[0] == f"({FAILS[novelty]}"
     (discovery,) = result.discoveries

@@ -10,7 +10,7 @@ import pytest
 
 from cdi_plan.exceptions import InputError
 from cdi_rl.envs import ROBOSUITE_GYM_ID, make_world, world_names
-from cdi_rl.envs.robosuite_world import (
+from cdi_rl.envs.robosuite.layout import (
     ROBOSUITE_WORLD,
     RobosuiteConfig,
     check_novelties,
@@ -29,7 +29,7 @@ def test_robosuite_is_a_registered_world_and_gym_id() -> None:
 
 def test_importing_cdi_rl_loads_neither_robosuite_nor_mujoco() -> None:
     code = (
-        "import sys, cdi_rl, cdi_rl.envs, cdi_rl.cli_world\n"
+        "import sys, cdi_rl, cdi_rl.envs, cdi_rl.cli.world\n"
         "bad = [m for m in sys.modules if m.split('.')[0] in ('robosuite', 'mujoco')]\n"
         "print(bad); sys.exit(1 if bad else 0)\n"
     )

@@ -20,9 +20,10 @@ pytest.importorskip("robosuite")
 from cdi_plan.exceptions import InputError
 from cdi_plan.model import Atom
 from cdi_rl.envs import Detector, base_plan, execute, make_world, oracle_plan, run_plan
-from cdi_rl.envs.observation import field_slice
-from cdi_rl.envs.robosuite_controllers import RobosuiteControllers
-from cdi_rl.envs.robosuite_world import ROBOSUITE_WORLD
+from cdi_rl.envs.pickplace.observation import field_slice
+from cdi_rl.envs.pickplace.operators import TASK_GOAL
+from cdi_rl.envs.robosuite.controllers import RobosuiteControllers
+from cdi_rl.envs.robosuite.layout import ROBOSUITE_WORLD
 
 pytestmark = pytest.mark.robosuite
 
@@ -115,7 +116,7 @@ def test_timeout_is_a_truncation_not_a_termination() -> None:
 @pytest.mark.parametrize("seed", [0, 1])
 def test_base_plan_solves_the_base_world(seed: int) -> None:
     env = world("base")
-    result = run_plan(env, base_plan(CONTROLLERS), DETECTOR, seed=seed)
+    result = run_plan(env, base_plan(CONTROLLERS), DETECTOR, goal=TASK_GOAL, seed=seed)
     assert [r.status for r in result.results] == ["success"] * 4
     assert result.success
     assert result.results[-1].terminated  # the env's own success agrees with the detector
@@ -124,21 +125,21 @@ def test_base_plan_solves_the_base_world(seed: int) -> None:
 @pytest.mark.parametrize("novelty", sorted(BREAKS))
 def test_each_novelty_breaks_its_operator_and_its_oracle_solves_it(novelty: str) -> None:
     env = world(novelty)
-    failed = run_plan(env, base_plan(CONTROLLERS), DETECTOR, seed=0).failed
+    failed = run_plan(env, base_plan(CONTROLLERS), DETECTOR, goal=TASK_GOAL, seed=0).failed
     assert failed is not None
     assert (failed.name, failed.status) == BREAKS[novelty]
-    solved = run_plan(env, oracle_plan(novelty, CONTROLLERS), DETECTOR, seed=0)
+    solved = run_plan(env, oracle_plan(novelty, CONTROLLERS), DETECTOR, goal=TASK_GOAL, seed=0)
     assert solved.success, [(r.name, r.status) for r in solved.results]
 
 
 def test_unlocked_door_really_swings_open_on_its_hinge() -> None:
     env = world("locked")
-    result = run_plan(env, oracle_plan("locked", CONTROLLERS), DETECTOR, seed=1)
+    result = run_plan(env, oracle_plan("locked", CONTROLLERS), DETECTOR, goal=TASK_GOAL, seed=1)
     reach = next(r for r in result.results if r.name == "reach_drop")
     assert Atom("open", ("door",)) in reach.end.facts
     assert env.unwrapped.scene.door_angle() >= math.pi / 4
     # locked, the same push leaves the door shut
-    failed = run_plan(env, base_plan(CONTROLLERS), DETECTOR, seed=1).failed
+    failed = run_plan(env, base_plan(CONTROLLERS), DETECTOR, goal=TASK_GOAL, seed=1).failed
     assert failed is not None and failed.name == "reach_drop"
     assert env.unwrapped.scene.door_angle() < 0.1
 
@@ -160,18 +161,18 @@ def test_dark_world_masks_the_can_until_the_switch() -> None:
 
 def test_reset_into_the_failure_state_lets_the_oracle_finish() -> None:
     env = world("hole")
-    failed = run_plan(env, base_plan(CONTROLLERS), DETECTOR, seed=3).failed
+    failed = run_plan(env, base_plan(CONTROLLERS), DETECTOR, goal=TASK_GOAL, seed=3).failed
     assert failed is not None and failed.name == "drop"
     obs, _ = env.reset(options={"snapshot": failed.snapshot})
     assert DETECTOR(obs).facts == failed.start.facts
     rest = [e for e in oracle_plan("hole", CONTROLLERS) if e.name == "drop_through_hole"]
-    assert run_plan(env, rest, DETECTOR, obs=obs).success
+    assert run_plan(env, rest, DETECTOR, goal=TASK_GOAL, obs=obs).success
 
 
 @pytest.mark.skipif(ctypes.util.find_library("OSMesa") is None, reason="needs libOSMesa")
 def test_cli_renders_an_offscreen_frame(tmp_path: Path) -> None:
     out = tmp_path / "out.png"
-    cmd = [sys.executable, "-m", "cdi_rl.cli_world", "--world", "robosuite", "--novelty",
+    cmd = [sys.executable, "-m", "cdi_rl.cli.world", "--world", "robosuite", "--novelty",
            "locked", "--oracle", "--render", str(out)]  # fmt: skip
     env = {**os.environ, "MUJOCO_GL": "osmesa"}
     done = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)

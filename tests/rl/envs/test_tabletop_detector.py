@@ -13,9 +13,9 @@ from hypothesis import strategies as st
 
 from cdi_plan.model import Atom, parse_atom
 from cdi_rl.envs import Detector, DetectorConfig, TabletopEnv
-from cdi_rl.envs.detector import quantise
-from cdi_rl.envs.observation import field_slice
-from cdi_rl.envs.recording import OBJECT_TYPES
+from cdi_rl.envs.pickplace.detector import quantise
+from cdi_rl.envs.pickplace.observation import field_slice
+from cdi_rl.envs.pickplace.operators import OBJECT_TYPES
 
 from .conftest import ALL_WORLDS, DOMAIN, random_rollout
 

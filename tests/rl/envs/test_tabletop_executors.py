@@ -21,7 +21,8 @@ from cdi_rl.envs import (
     oracle_plan,
     run_plan,
 )
-from cdi_rl.envs.operators import condition
+from cdi_rl.envs.executors import condition
+from cdi_rl.envs.pickplace.operators import TASK_GOAL
 
 from .conftest import DOMAIN, NOVELTIES, PROBLEM
 
@@ -40,7 +41,9 @@ EXPECTED_FAILURE = {
 
 def test_base_plan_succeeds_in_at_least_98_percent_of_seeded_episodes(detector: Detector) -> None:
     env = make_tabletop()
-    results = [run_plan(env, base_plan(), detector, seed=s) for s in range(BASE_EPISODES)]
+    results = [
+        run_plan(env, base_plan(), detector, goal=TASK_GOAL, seed=s) for s in range(BASE_EPISODES)
+    ]
     rate = sum(r.success for r in results) / BASE_EPISODES
     assert rate >= 0.98
     assert max(r.steps for r in results) <= env.unwrapped.config.max_episode_steps  # type: ignore[attr-defined]
@@ -52,7 +55,7 @@ def test_novelty_breaks_its_operator_and_only_that_one(novelty: str, detector: D
     assert get_novelty(novelty).breaks == broken
     env = make_tabletop(novelty)
     for seed in range(NOVELTY_EPISODES):
-        result = run_plan(env, base_plan(), detector, seed=seed)
+        result = run_plan(env, base_plan(), detector, goal=TASK_GOAL, seed=seed)
         failed = result.failed
         assert failed is not None and not result.goal_reached
         assert (failed.name, failed.status) == (broken, status)
@@ -65,7 +68,7 @@ def test_oracle_solves_every_novelty_within_the_horizon(novelty: str, detector: 
     env = make_tabletop(novelty)
     horizon = env.unwrapped.config.max_episode_steps  # type: ignore[attr-defined]
     for seed in range(NOVELTY_EPISODES):
-        result = run_plan(env, oracle_plan(novelty), detector, seed=seed)
+        result = run_plan(env, oracle_plan(novelty), detector, goal=TASK_GOAL, seed=seed)
         assert result.success, (seed, result.failed)
         assert result.steps <= horizon
 
@@ -86,7 +89,7 @@ def test_base_world_follows_the_known_domain_exactly(detector: Detector) -> None
     """Each executor's end state is its operator applied to its start state (no side effects)."""
     env = make_tabletop()
     for seed in range(30):
-        for r in run_plan(env, base_plan(), detector, seed=seed).results:
+        for r in run_plan(env, base_plan(), detector, goal=TASK_GOAL, seed=seed).results:
             op = BASE_OPERATORS[r.name]
             assert op.applicable(r.start)
             assert _facts_only(r.end) == _facts_only(op.apply(r.start)), (seed, r.name)
@@ -168,10 +171,10 @@ def test_reset_into_the_failure_state_and_recover_with_the_oracle_executor(
 ) -> None:
     """What CDI does: reset into s_f (the failed executor's start) and try another policy."""
     env = make_tabletop(novelty)
-    failed = run_plan(env, base_plan(), detector, seed=5).failed
+    failed = run_plan(env, base_plan(), detector, goal=TASK_GOAL, seed=5).failed
     assert failed is not None and failed.snapshot is not None
     obs, _ = env.reset(options={"snapshot": failed.snapshot})
     assert detector(obs) == failed.start
     oracle = oracle_plan(novelty)
     rest = oracle[[e.action for e in oracle].index(base_executors()[failed.name].action) :]
-    assert run_plan(env, rest, detector, obs=obs).success
+    assert run_plan(env, rest, detector, goal=TASK_GOAL, obs=obs).success

@@ -8,7 +8,7 @@ import numpy as np
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from cdi_rl.envs.geometry import (
+from cdi_rl.envs.pickplace.geometry import (
     Box,
     Cylinder,
     DoorPanel,

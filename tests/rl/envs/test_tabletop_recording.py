@@ -17,6 +17,7 @@ from cdi_plan.exceptions import InputError
 from cdi_plan.io.transitions import iter_records
 from cdi_plan.model import parse_atom
 from cdi_rl.envs import (
+    OBJECT_TYPES,
     Detector,
     TabletopEnv,
     TransitionRecorder,
@@ -25,7 +26,8 @@ from cdi_rl.envs import (
     oracle_plan,
     run_plan,
 )
-from cdi_rl.envs.executors import PlanResult
+from cdi_rl.envs.executors import PlanRun
+from cdi_rl.envs.pickplace.operators import TASK_GOAL
 from cdi_rl.envs.recording import number_text
 
 from .conftest import move_to
@@ -33,12 +35,15 @@ from .conftest import move_to
 
 def _record(
     novelty: str = "base", *, labelled: bool, on: str = "facts", seeds: tuple[int, ...] = (0,)
-) -> tuple[list[str], list[PlanResult]]:
+) -> tuple[list[str], list[PlanRun]]:
     buf = io.StringIO()
-    env = TransitionRecorder(make_tabletop(novelty), buf, on=on)  # type: ignore[arg-type]
+    env = TransitionRecorder(
+        make_tabletop(novelty), buf, Detector(), object_types=OBJECT_TYPES, on=on
+    )  # type: ignore[arg-type]
     plan = oracle_plan(novelty)
     results = [
-        run_plan(env, plan, Detector(), seed=s, recorder=env if labelled else None) for s in seeds
+        run_plan(env, plan, Detector(), goal=TASK_GOAL, seed=s, recorder=env if labelled else None)
+        for s in seeds
     ]
     return buf.getvalue().splitlines(), results
 
@@ -80,8 +85,8 @@ def test_labelled_lines_are_one_per_executor_with_its_action() -> None:
 
 def test_a_failed_executor_is_written_with_success_false() -> None:
     buf = io.StringIO()
-    env = TransitionRecorder(make_tabletop("locked"), buf)
-    result = run_plan(env, base_plan(), Detector(), seed=0, recorder=env)
+    env = TransitionRecorder(make_tabletop("locked"), buf, Detector(), object_types=OBJECT_TYPES)
+    result = run_plan(env, base_plan(), Detector(), goal=TASK_GOAL, seed=0, recorder=env)
     last = json.loads(buf.getvalue().splitlines()[-1])
     assert not result.success
     assert last["action"] == "(reach_drop gripper can pick_bin drop_bin)"
@@ -95,7 +100,7 @@ def test_cdi_plan_reads_back_exactly_the_detector_states() -> None:
     episodes = {r.transition.episode for r in records}
     assert episodes == {"0", "1"}
     buf = io.StringIO()
-    env = TransitionRecorder(make_tabletop("lightoff"), buf)
+    env = TransitionRecorder(make_tabletop("lightoff"), buf, Detector(), object_types=OBJECT_TYPES)
     obs, _ = env.reset(seed=0)
     start = Detector()(obs)
     assert records[0].transition.state == start  # facts and exact fluents
@@ -106,7 +111,7 @@ def test_cdi_plan_reads_back_exactly_the_detector_states() -> None:
 
 def test_objects_are_extended_when_the_can_comes_into_view() -> None:
     buf = io.StringIO()
-    env = TransitionRecorder(make_tabletop("lightoff"), buf)
+    env = TransitionRecorder(make_tabletop("lightoff"), buf, Detector(), object_types=OBJECT_TYPES)
     env.reset(seed=0)
     world = env.unwrapped
     assert isinstance(world, TabletopEnv)
@@ -126,8 +131,10 @@ def test_objects_are_extended_when_the_can_comes_into_view() -> None:
 
 def test_recorder_misuse_raises() -> None:
     with pytest.raises(InputError, match="on must be"):
-        TransitionRecorder(make_tabletop(), io.StringIO(), on="steps")  # type: ignore[arg-type]
-    env = TransitionRecorder(make_tabletop(), io.StringIO())
+        TransitionRecorder(
+            make_tabletop(), io.StringIO(), Detector(), object_types=OBJECT_TYPES, on="steps"
+        )  # type: ignore[arg-type]
+    env = TransitionRecorder(make_tabletop(), io.StringIO(), Detector(), object_types=OBJECT_TYPES)
     with pytest.raises(InputError, match="before reset"):
         env.step(np.zeros(4, np.float32))
     env.reset(seed=0)
@@ -137,8 +144,8 @@ def test_recorder_misuse_raises() -> None:
 
 def test_recorder_writes_and_closes_a_file(tmp_path: Path) -> None:
     path = tmp_path / "t.jsonl"
-    env = TransitionRecorder(make_tabletop(), path)
-    run_plan(env, base_plan(), Detector(), seed=3)
+    env = TransitionRecorder(make_tabletop(), path, Detector(), object_types=OBJECT_TYPES)
+    run_plan(env, base_plan(), Detector(), goal=TASK_GOAL, seed=3)
     env.close()
     assert len(path.read_text().splitlines()) == env.lines_written > 0
 

@@ -22,10 +22,11 @@ from cdi_rl.envs import (
     run_plan,
     world_names,
 )
-from cdi_rl.envs import novelties as novelties_module
-from cdi_rl.envs import oracles as oracles_module
-from cdi_rl.envs.geometry import Box
-from cdi_rl.envs.layout import Layout, WorldConfig
+from cdi_rl.envs.pickplace import novelties as novelties_module
+from cdi_rl.envs.pickplace import oracles as oracles_module
+from cdi_rl.envs.pickplace.geometry import Box
+from cdi_rl.envs.pickplace.layout import Layout, WorldConfig
+from cdi_rl.envs.pickplace.operators import TASK_GOAL
 
 
 def test_names() -> None:
@@ -92,7 +93,7 @@ def test_a_user_novelty_and_oracle_plug_in(monkeypatch: pytest.MonkeyPatch) -> N
     register_novelty(_Lid())
     assert "lid" in novelty_names()
     env = make_world("tabletop", "lid")
-    result = run_plan(env, base_plan(), Detector(), seed=0)
+    result = run_plan(env, base_plan(), Detector(), goal=TASK_GOAL, seed=0)
     assert result.failed is not None and result.failed.name == "reach_pick"
     with pytest.raises(InputError, match="no oracle"):
         oracle_plan("lid")
@@ -118,8 +119,11 @@ def test_a_hole_that_cannot_fit_is_an_input_error() -> None:
 def test_elevated_oracle_adapts_to_the_bin_height(height: float) -> None:
     env = TabletopEnv([novelties_module.Elevated(height=height)])
     detector = Detector()
-    assert all(run_plan(env, oracle_plan("elevated"), detector, seed=s).success for s in range(20))
-    assert not run_plan(env, base_plan(), detector, seed=0).success
+    assert all(
+        run_plan(env, oracle_plan("elevated"), detector, goal=TASK_GOAL, seed=s).success
+        for s in range(20)
+    )
+    assert not run_plan(env, base_plan(), detector, goal=TASK_GOAL, seed=0).success
 
 
 def test_world_config_rejects_sizes_that_break_the_kinematics() -> None:

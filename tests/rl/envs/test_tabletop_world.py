@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 
 from cdi_plan.exceptions import InputError
 from cdi_rl.envs import GYM_ID, TabletopEnv, make_tabletop
-from cdi_rl.envs.observation import FIELDS, OBS_DIM, field_slice
+from cdi_rl.envs.pickplace.observation import FIELDS, OBS_DIM, field_slice
 
 from .conftest import ALL_WORLDS, act, move_to, random_rollout
 
