@@ -81,7 +81,7 @@ import resource, sys, time
 t0 = time.perf_counter()
 from cdi_plan.io.transitions import iter_records
 from cdi_plan.learn import OperatorLearner
-from cdi_plan.pddl_build import domain_to_text
+from cdi_plan.io.pddl_write import domain_to_text
 learner = OperatorLearner()
 with open(sys.argv[1]) as f:
     for r in iter_records(f, sys.argv[1]):

@@ -145,9 +145,10 @@ def walk(domain: Path, train: list[Path], n: int, out: Path, seed: int = 0) -> N
 
 def learn_cdi(transitions: Path, out: Path) -> dict[str, Any]:
     """Learn with ``cdi-learn-ops``; CPU seconds of the learning itself measured in-process."""
+    from cdi_plan.io.pddl_names import NameMap
+    from cdi_plan.io.pddl_write import domain_to_text
     from cdi_plan.io.transitions import iter_records
     from cdi_plan.learn import LearnerConfig, OperatorLearner
-    from cdi_plan.pddl_build import NameMap, domain_to_text
 
     lines = transitions.read_text(encoding="utf-8").splitlines()
     start = time.process_time()

@@ -37,9 +37,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from cdi_plan.domain import Domain  # noqa: E402
-from cdi_plan.io.pddl_files import read_domain, read_problem  # noqa: E402
+from cdi_plan.io.pddl_read import read_domain, read_problem  # noqa: E402
+from cdi_plan.io.pddl_write import domain_to_text  # noqa: E402
 from cdi_plan.model import Atom  # noqa: E402
-from cdi_plan.pddl_build import domain_to_text  # noqa: E402
 from cdi_plan.planning.cache import PlanCache  # noqa: E402
 from cdi_plan.planning.enhsp import ENHSP_SEARCH, find_jar, find_java  # noqa: E402
 from cdi_plan.planning.enhsp_launch import ClassArchive  # noqa: E402

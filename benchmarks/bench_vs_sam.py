@@ -101,9 +101,10 @@ def _walk(domain_dir: Path, n: int, seed: int, out: Path) -> None:
 
 def _learn_cdi(jsonl: Path, out: Path) -> tuple[float, int]:
     """cdi-learn-ops' pipeline in-process: read + learn + PDDL text + write. Returns (s, n)."""
+    from cdi_plan.io.pddl_names import NameMap
+    from cdi_plan.io.pddl_write import domain_to_text
     from cdi_plan.io.transitions import iter_records
     from cdi_plan.learn import LearnerConfig, OperatorLearner
-    from cdi_plan.pddl_build import NameMap, domain_to_text
 
     t0 = time.perf_counter()
     learner = OperatorLearner(LearnerConfig("auto", False, "learned"))

@@ -1,7 +1,7 @@
 """Planning domains as immutable values: signatures, lifted operators, domains.
 
 Lifted atoms reuse :class:`~cdi_plan.model.Atom`; arguments starting with ``?`` are the
-operator's parameters, the others are domain constants. :mod:`cdi_plan.pddl_build` turns a
+operator's parameters, the others are domain constants. :mod:`cdi_plan.io.pddl_write` turns a
 :class:`Domain` into PDDL.
 """
 

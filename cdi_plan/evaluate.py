@@ -24,16 +24,15 @@ exact fractions): a condition ``lhs OP rhs`` becomes ``lhs - rhs OP' 0`` with ``
 ``(assign f (- f e))``). Effects on ``total-cost`` (``:action-costs`` bookkeeping) are not scored.
 ``docs/evaluation.md`` has the details.
 
-Pure: works on :mod:`pddl` package objects and never imports unified-planning.
+Pure: works on :mod:`pddl` package objects (read by :mod:`cdi_plan.io.pddl_read`, checked as
+every cdi command checks PDDL) and never imports unified-planning.
 """
 
 from __future__ import annotations
 
 import os
-import re
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import pddl.core
@@ -42,10 +41,10 @@ from pddl.logic.base import And, Not
 from pddl.logic.predicates import EqualTo, Predicate
 
 from cdi_plan.exceptions import InputError
-from cdi_plan.io.pddl_files import restored_tracebacklimit
-from cdi_plan.io.pddl_numeric import NumericReadError, read_expr
+from cdi_plan.io.pddl_numeric import COMPARISONS, NumericReadError, read_expr
+from cdi_plan.io.pddl_read import read_pddl_domain
 from cdi_plan.model import Atom
-from cdi_plan.numeric import Expr
+from cdi_plan.numeric import Comparator, Expr
 
 __all__ = [
     "ALL_CATEGORIES",
@@ -56,8 +55,6 @@ __all__ = [
     "Score",
     "evaluate",
     "evaluate_files",
-    "parse_pddl_domain",
-    "read_pddl_domain",
 ]
 
 CATEGORIES = ("pos_pre", "neg_pre", "add", "del")
@@ -308,15 +305,8 @@ def _compare(true_op: pddl.core.Action, learned: pddl.core.Action | None) -> Ope
 
 # ---- numeric canonical forms
 
-_FLIP = {">=": "<=", ">": "<"}
-_NEGATED = {">=": "<", ">": "<=", "<=": ">", "<": ">="}
-_COMPARISONS = {
-    fn.GreaterEqualThan: ">=",
-    fn.GreaterThan: ">",
-    fn.LesserEqualThan: "<=",
-    fn.LesserThan: "<",
-    fn.EqualTo: "=",
-}
+_FLIP: dict[Comparator, Comparator] = {">=": "<=", ">": "<"}
+_NEGATED: dict[Comparator, Comparator] = {">=": "<", ">": "<=", "<=": ">", "<": ">="}
 _EFFECTS = (fn.Increase, fn.Decrease, fn.Assign, fn.ScaleUp, fn.ScaleDown)
 _NOT_SCORED = Atom("total-cost")
 
@@ -333,7 +323,7 @@ def _condition_text(lit: Any, rename: Mapping[str, str], what: str) -> str:
     """Return the canonical form of a numeric comparison, e.g. ``(fuel ?a) - (cap ?a) < 0``."""
     negated = isinstance(lit, Not)
     comparison = lit.argument if negated else lit
-    op = _COMPARISONS.get(type(comparison))
+    op = COMPARISONS.get(type(comparison))
     if op is None or (negated and op == "="):
         raise InputError(f"{what}: {lit} is not a numeric comparison cdi can score")
     op = _NEGATED[op] if negated else op
@@ -410,129 +400,14 @@ def _by_name(actions: Iterable[pddl.core.Action], which: str) -> dict[str, pddl.
     return out
 
 
-# ---- reading domain files with the pddl package
-
-
-_NO_PRECONDITION = re.compile(r"(:parameters\s*\([^()]*\))(\s*:effect)", re.IGNORECASE)
-_EMPTY_PRECONDITION = re.compile(r":precondition\s*\(\s*\)", re.IGNORECASE)
-_TYPES = re.compile(r"\(\s*:types\b([^()]*)\)", re.IGNORECASE)
-_OBJECT_TAG = re.compile(r"-\s*object\b", re.IGNORECASE)
-_ROOT = "cdi-object-root"
-_NEGATIVE_NUMBER = re.compile(r"(?<=[\s(])-(\d+(?:\.\d+)?)(?=[\s)])")
-
-
-def _object_as_root(text: str) -> str:
-    """Rename the root type ``object`` so that the pddl package accepts ``?x - object``.
-
-    pddl 0.5 rejects a term typed ``object`` ("types ['object'] ... are not in available types").
-    The root is renamed to a declared type that every parentless type extends; names of types are
-    not scored, so the comparison is unchanged. Domains with ``either`` types are left alone.
-    """
-    found = _TYPES.search(text)
-    if found is None or not _OBJECT_TAG.search(text[found.end() :]):
-        return text
-    groups: list[str] = []
-    names: list[str] = []
-    tokens = found.group(1).split()
-    i = 0
-    while i < len(tokens):
-        if tokens[i] == "-" and i + 1 < len(tokens):
-            parent = _ROOT if tokens[i + 1].lower() == "object" else tokens[i + 1]
-            groups.append(" ".join([*names, "-", parent]))
-            names, i = [], i + 2
-        else:
-            names.append(tokens[i])
-            i += 1
-    if names:
-        groups.append(" ".join([*names, "-", _ROOT]))
-    types = "(:types " + " ".join([*groups, _ROOT]) + ")"
-    rest = _OBJECT_TAG.sub("- " + _ROOT, text[found.end() :])
-    return text[: found.start()] + types + rest
-
-
-_REQUIREMENTS = re.compile(r"\(\s*:requirements\b([^()]*)\)", re.IGNORECASE)
-_DOMAIN_NAME = re.compile(r"\(\s*domain\s+[^\s()]+\s*\)", re.IGNORECASE)
-_IMPLIED = (
-    (re.compile(r"\(\s*:types\b", re.IGNORECASE), ":typing"),
-    (re.compile(r"\(\s*:functions\b", re.IGNORECASE), ":numeric-fluents"),
-    (re.compile(r"\btotal-cost\b", re.IGNORECASE), ":action-costs"),
-)
-
-
-def _implied_requirements(text: str) -> str:
-    """Declare ``:typing``, ``:numeric-fluents`` and ``:action-costs`` where they are used.
-
-    pddl 0.5 rejects ``(:types ...)``, ``(:functions ...)`` and ``total-cost`` without their
-    requirement; unified-planning and ENHSP accept them (its test domains leave them out).
-    """
-    found = _REQUIREMENTS.search(text)
-    have = found.group(1).lower().split() if found else []
-    missing = [req for pattern, req in _IMPLIED if pattern.search(text) and req not in have]
-    if not missing:
-        return text
-    if found:
-        return text[: found.end(1)] + " " + " ".join(missing) + text[found.end(1) :]
-    name = _DOMAIN_NAME.search(text)
-    if name is None:
-        return text
-    clause = " (:requirements " + " ".join(missing) + ")"
-    return text[: name.end()] + clause + text[name.end() :]
-
-
-def read_pddl_domain(path: str | os.PathLike[str]) -> pddl.core.Domain:
-    """Parse a PDDL domain file with the :mod:`pddl` package (see :func:`parse_pddl_domain`).
-
-    :raises InputError: the file cannot be read or is not a valid PDDL domain.
-    """
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError("no such file", str(p)) from None
-    except (OSError, UnicodeDecodeError) as e:
-        reason = "not a text file" if isinstance(e, UnicodeDecodeError) else e.strerror
-        raise InputError(reason or type(e).__name__, str(p)) from None
-    return parse_pddl_domain(text, str(p))
-
-
-def parse_pddl_domain(text: str, path: str = "<string>") -> pddl.core.Domain:
-    """Parse PDDL domain text with the :mod:`pddl` package.
-
-    An ``:action`` without ``:precondition`` (which crashes the package), or with
-    ``:precondition ()`` (which it reads as a disjunction), is read as one with ``(and)``, terms
-    typed ``- object`` (which the package rejects) are read with the root type renamed
-    (:func:`_object_as_root`), a negative number ``-6`` (which its grammar lacks; N-SAM writes
-    them) is read as ``(- 6)``, requirements that the domain uses without declaring
-    (:func:`_implied_requirements`) are declared, and the package's ``sys.tracebacklimit = 0``
-    after a failed parse is undone.
-
-    :param path: the file name to put in errors.
-    :raises InputError: not a valid PDDL domain (with line and column when the parser gives them).
-    """
-    text = _NO_PRECONDITION.sub(r"\1 :precondition (and)\2", text)
-    text = _EMPTY_PRECONDITION.sub(":precondition (and)", text)
-    text = _object_as_root(_NEGATIVE_NUMBER.sub(r"(- \1)", text))
-    text = _implied_requirements(text)
-    from pddl.parser.domain import DomainParser
-
-    with restored_tracebacklimit():
-        try:
-            return DomainParser()(text)
-        except Exception as e:  # lark, pddl validation and TypeError escape as they are
-            line, column = getattr(e, "line", None), getattr(e, "column", None)
-            message = str(e).strip().split("\n", 1)[0] or type(e).__name__
-            if not isinstance(line, int) or line < 1:
-                line = column = None
-            raise InputError(f"not a valid PDDL domain: {message}", path, line, column) from None
-
-
 def evaluate_files(
     learned: str | os.PathLike[str], true: str | os.PathLike[str]
 ) -> EvaluationReport:
     """Read two domain files and :func:`evaluate` the first against the second.
 
-    :raises InputError: as :func:`read_pddl_domain` and :func:`evaluate`; an error about a domain's
-        content names its file.
+    :raises InputError: as :func:`~cdi_plan.io.pddl_read.read_pddl_domain` (the reader and checks
+        every cdi command uses) and :func:`evaluate`; an error about a domain's content names its
+        file.
     """
     learned_domain = read_pddl_domain(learned)
     true_domain = read_pddl_domain(true)

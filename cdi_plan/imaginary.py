@@ -37,9 +37,10 @@ from cdi_plan.hypotheses import (
     literal_holds,
     literal_name,
 )
+from cdi_plan.io.pddl_names import NameMap
+from cdi_plan.io.pddl_write import domain_to_text
 from cdi_plan.learn import LearnerConfig, OperatorLearner, constrain
 from cdi_plan.model import Atom, Number, State, Transition, is_variable
-from cdi_plan.pddl_build import NameMap, domain_to_text
 from cdi_plan.pruning import effect_matches, prune, shape, subsumes
 
 __all__ = ["ImaginaryConfig", "ImaginaryDomain"]
@@ -276,7 +277,7 @@ class ImaginaryDomain:
 
     def write(self, path: str | os.PathLike[str], names: NameMap | None = None) -> NameMap:
         """Write ``sigma_im`` as PDDL (atomically); return the name map for problems."""
-        from cdi_plan.io.pddl_files import write_domain
+        from cdi_plan.io.pddl_write import write_domain
 
         return write_domain(path, self.domain(), names)
 

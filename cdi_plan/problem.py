@@ -1,8 +1,8 @@
 """Planning problems as immutable values: typed objects, an initial state, a goal, a metric.
 
-A :class:`Problem` pairs with a :class:`~cdi_plan.domain.Domain`; :mod:`cdi_plan.io.pddl_files`
-reads and writes both as PDDL. Goals are conjunctions of positive and negative ground atoms and
-numeric comparisons of a ground fluent with a constant.
+A :class:`Problem` pairs with a :class:`~cdi_plan.domain.Domain`; :mod:`cdi_plan.io.pddl_read`
+reads both from PDDL, :mod:`cdi_plan.io.pddl_write` prints them. Goals are conjunctions of
+positive and negative ground atoms and numeric comparisons of a ground fluent with a constant.
 """
 
 from __future__ import annotations

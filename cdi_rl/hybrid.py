@@ -29,7 +29,8 @@ import numpy as np
 
 from cdi_plan.domain import Domain, Operator, ground
 from cdi_plan.exceptions import InputError
-from cdi_plan.io.pddl_files import read_domain, read_problem, write_domain
+from cdi_plan.io.pddl_read import read_domain, read_problem
+from cdi_plan.io.pddl_write import write_domain
 from cdi_plan.learn import constrain
 from cdi_plan.model import Atom, State, parse_atom
 from cdi_plan.problem import Goal, Problem
@@ -442,7 +443,7 @@ class HybridAgent:
 
 
 def _write_discovery(folder: Path, ipt: StretchIPT, d: Discovery) -> None:
-    from cdi_plan.pddl_build import domain_to_text
+    from cdi_plan.io.pddl_write import domain_to_text
     from cdi_rl.cdi import write_rows
     from cdi_rl.rm_io import write_json
 

@@ -13,9 +13,10 @@ import click
 from cdi_plan.cli.common import open_input, reporting_errors
 from cdi_plan.exceptions import InputError
 from cdi_plan.io.files import write_text_atomic
+from cdi_plan.io.pddl_names import NameMap
+from cdi_plan.io.pddl_write import domain_to_text
 from cdi_plan.io.transitions import iter_records
 from cdi_plan.learn import LearnerConfig, OperatorLearner
-from cdi_plan.pddl_build import NameMap, domain_to_text
 
 _PROGRESS_MIN_BYTES = 1 << 20
 

@@ -32,7 +32,7 @@ _EXIT = {
 
 
 def _text(result: PlanResult) -> str:
-    from cdi_plan.pddl_build import format_number
+    from cdi_plan.io.pddl_write import format_number
 
     lines = [str(a) for a in result.steps]
     cost = format_number(result.cost) if result.cost is not None else "?"
@@ -126,7 +126,7 @@ def _solve(
     jvm_options: tuple[str, ...],
     early: EarlyRun | None,
 ) -> tuple[PlanResult, Any]:
-    from cdi_plan.io.pddl_files import read_domain, read_problem
+    from cdi_plan.io.pddl_read import read_domain, read_problem
     from cdi_plan.planning.planner import Planner, PlannerConfig, result_from_answer
 
     domain = read_domain(domain_file)

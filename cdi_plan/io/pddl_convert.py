@@ -20,19 +20,13 @@ from pddl.core import Problem as PddlProblem
 from pddl.logic import Constant, Predicate, Variable
 from pddl.logic.base import And, Formula, Not
 from pddl.logic.functions import EqualTo as NumEqualTo
-from pddl.logic.functions import (
-    GreaterEqualThan,
-    GreaterThan,
-    Increase,
-    LesserEqualThan,
-    LesserThan,
-    NumericFunction,
-    NumericValue,
-)
+from pddl.logic.functions import Increase, NumericFunction, NumericValue
 from pddl.logic.predicates import EqualTo
 
 from cdi_plan.domain import OBJECT, Domain, Operator, Signature
+from cdi_plan.io.pddl_names import TOTAL_COST
 from cdi_plan.io.pddl_numeric import (
+    COMPARISONS,
     NumericReadError,
     is_numeric_condition,
     is_numeric_effect,
@@ -44,16 +38,6 @@ from cdi_plan.numeric import NumericCondition, NumericEffect
 from cdi_plan.problem import Comparator, Comparison, Goal, Metric, Problem
 
 __all__ = ["UnsupportedFeature", "convert_domain", "convert_problem"]
-
-TOTAL_COST = "total-cost"
-_COMPARISONS: dict[type, Comparator] = {
-    NumEqualTo: "=",
-    LesserThan: "<",
-    LesserEqualThan: "<=",
-    GreaterThan: ">",
-    GreaterEqualThan: ">=",
-}
-
 
 _MIRROR: dict[Comparator, Comparator] = {"<": ">", "<=": ">=", ">": "<", ">=": "<=", "=": "="}
 
@@ -250,9 +234,9 @@ def _goal_item(item: Formula, pos: set[Atom], neg: set[Atom], numeric: list[Comp
         pos.add(_atom(item))
     elif isinstance(item, Not) and isinstance(item.argument, Predicate):
         neg.add(_atom(item.argument))
-    elif type(item) in _COMPARISONS:
+    elif type(item) in COMPARISONS:
         left, right = item.operands
-        op = _COMPARISONS[type(item)]
+        op = COMPARISONS[type(item)]
         if isinstance(left, NumericValue) and isinstance(right, NumericFunction):
             left, right = right, left
             op = _MIRROR[op]

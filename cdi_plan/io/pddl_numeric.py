@@ -1,6 +1,6 @@
 """Read numeric conditions and effects of ``pddl`` actions as exact :mod:`cdi_plan.numeric` values.
 
-The inverse of the numeric printing of :mod:`cdi_plan.pddl_build`: a comparison
+The inverse of the numeric printing of :mod:`cdi_plan.io.pddl_write`: a comparison
 ``(OP left right)`` becomes ``left - right OP 0``; ``(increase f e)``, ``(decrease f e)`` and
 ``(assign f e)`` become effects, a ``decrease`` read as an ``increase`` by ``-e`` (the printer
 writes an all-negative increase as a decrease). Expressions are sums of products of fluents and
@@ -36,6 +36,7 @@ from cdi_plan.model import Atom
 from cdi_plan.numeric import Comparator, Expr, NumericCondition, NumericEffect
 
 __all__ = [
+    "COMPARISONS",
     "NumericReadError",
     "is_numeric_condition",
     "is_numeric_effect",
@@ -43,13 +44,14 @@ __all__ = [
     "read_effect",
 ]
 
-_COMPARISONS: dict[type, Comparator] = {
+COMPARISONS: dict[type, Comparator] = {
     GreaterEqualThan: ">=",
     GreaterThan: ">",
     LesserEqualThan: "<=",
     LesserThan: "<",
     NumEqualTo: "=",
 }
+"""The ``pddl`` comparison classes and the comparator each one stands for."""
 _NEGATED: dict[Comparator, Comparator] = {">=": "<", ">": "<=", "<=": ">", "<": ">="}
 
 
@@ -103,7 +105,7 @@ def read_expr(e: Any, term: Any, name: Callable[[str], str] = str) -> Expr:
 def is_numeric_condition(cond: Any) -> bool:
     """Return whether ``cond`` is a numeric comparison, possibly negated."""
     inner = cond.argument if isinstance(cond, Not) else cond
-    return type(inner) in _COMPARISONS
+    return type(inner) in COMPARISONS
 
 
 def read_condition(cond: Any, term: Any) -> NumericCondition:
@@ -114,7 +116,7 @@ def read_condition(cond: Any, term: Any) -> NumericCondition:
     """
     negated = isinstance(cond, Not)
     comparison = cond.argument if negated else cond
-    op = _COMPARISONS[type(comparison)]
+    op = COMPARISONS[type(comparison)]
     if negated:
         if op == "=":
             raise NumericReadError(f"numeric disequality {cond}")

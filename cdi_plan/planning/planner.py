@@ -18,9 +18,9 @@ from dataclasses import dataclass, field
 
 from cdi_plan.domain import Domain, ground
 from cdi_plan.io.pddl_check import check_problem
-from cdi_plan.io.problem_text import problem_to_text
+from cdi_plan.io.pddl_names import NameMap
+from cdi_plan.io.pddl_write import domain_to_text, problem_to_text
 from cdi_plan.model import Atom
-from cdi_plan.pddl_build import NameMap, domain_to_text
 from cdi_plan.planning.cache import PlanCache
 from cdi_plan.planning.enhsp import ENHSP_SEARCH, RawAnswer, run_enhsp
 from cdi_plan.planning.result import PlanResult, PlanStatus

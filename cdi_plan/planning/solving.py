@@ -30,8 +30,8 @@ from unified_planning.exceptions import UPException, UPNoRequestedEngineAvailabl
 from unified_planning.io import PDDLReader
 from unified_planning.plans import ActionInstance
 
-from cdi_plan.evaluate import read_pddl_domain
 from cdi_plan.exceptions import InputError, PlanningError
+from cdi_plan.io.pddl_read import declared_types, read_pddl_domain
 from cdi_plan.planning.retype import retype_problem
 from cdi_plan.planning.up_reader import (
     check_readable,
@@ -195,8 +195,8 @@ def _learned_problem(learned: Path, true: Path, problem: Path) -> up_model.Probl
     """Read ``problem`` with the learned domain, its objects re-typed for that domain."""
     learned_pddl = read_pddl_domain(learned)
     true_pddl = read_pddl_domain(true)
-    parents = {str(k).lower(): (str(v).lower() if v else None) for k, v in true_pddl.types.items()}
-    learned_types = {str(k).lower() for k in learned_pddl.types}
+    parents = declared_types(true_pddl)
+    learned_types = set(declared_types(learned_pddl))
     constants = {str(c.name).lower() for c in learned_pddl.constants}
     typed = bool(learned_types) or any(str(r) == ":typing" for r in learned_pddl.requirements)
     text = retype_problem(

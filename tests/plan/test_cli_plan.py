@@ -11,7 +11,7 @@ import pytest
 from click.testing import CliRunner
 
 from cdi_plan.cli.plan import main
-from cdi_plan.io.pddl_files import read_domain, read_problem
+from cdi_plan.io.pddl_read import read_domain, read_problem
 from cdi_plan.model import parse_atom
 from cdi_plan.planning.validate import simulate
 

@@ -109,7 +109,7 @@ def _bad_cases(tmp_path: Path) -> list[tuple[list[str], str]]:
     return [
         (
             [str(tmp_path / "nope.pddl"), str(TRUE), "--problems", str(PROBLEMS)],
-            r"^\S+nope\.pddl: no such file$",
+            r"^\S+nope\.pddl: cannot read the file: No such file or directory$",
         ),
         ([str(bad_domain), str(TRUE), "--problems", str(PROBLEMS)], r"^\S+bad\.pddl:2:\d+: "),
         ([str(TRUE), str(bad_domain), "--problems", str(PROBLEMS)], r"^\S+bad\.pddl:2:\d+: "),

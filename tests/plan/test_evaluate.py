@@ -15,16 +15,9 @@ from hypothesis import strategies as st
 from pddl.logic.base import And
 
 from cdi_plan.cli.evaluate import main
-from cdi_plan.evaluate import (
-    CATEGORIES,
-    EvaluationReport,
-    Score,
-    evaluate,
-    evaluate_files,
-    parse_pddl_domain,
-    read_pddl_domain,
-)
+from cdi_plan.evaluate import CATEGORIES, EvaluationReport, Score, evaluate, evaluate_files
 from cdi_plan.exceptions import InputError
+from cdi_plan.io.pddl_read import parse_pddl_domain, read_pddl_domain
 
 FIXTURES = Path(__file__).parents[1] / "fixtures"
 DOMAINS = sorted(p.parent for p in (FIXTURES / "domains").glob("*/domain.pddl"))
@@ -372,9 +365,9 @@ def test_cli_table_and_json() -> None:
 @pytest.mark.parametrize(
     ("text", "pattern"),
     [
-        (None, r"^\S+nope\.pddl: no such file$"),
+        (None, r"^\S+nope\.pddl: cannot read the file: No such file or directory$"),
         ("(define (domain d) (:action a :parameters (?x) (:effect", r"^\S+bad\.pddl:1:\d+: "),
-        ("", r"^\S+bad\.pddl(:1:1)?: not a valid PDDL domain"),
+        ("", r"^\S+bad\.pddl(:1:1)?: unexpected end of file"),
     ],
 )
 def test_cli_bad_input_exits_2_with_one_line(

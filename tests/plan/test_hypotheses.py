@@ -7,9 +7,14 @@ from pathlib import Path
 
 import pytest
 
-from cdi_plan.hypotheses import candidate_literals, ground_atoms, hypothesis_operator, literal_name
+from cdi_plan.hypotheses import (
+    candidate_literals,
+    ground_atoms,
+    hypothesis_operator,
+    literal_name,
+)
 from cdi_plan.imaginary import ImaginaryConfig, ImaginaryDomain
-from cdi_plan.io.pddl_files import parse_domain_text, read_domain
+from cdi_plan.io.pddl_read import parse_domain_text, read_domain
 from cdi_plan.model import State, Transition, parse_atom
 from cdi_plan.problem import Goal, Problem
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from cdi_plan.evaluate import evaluate_files
-from cdi_plan.io.pddl_files import write_domain
+from cdi_plan.io.pddl_write import write_domain
 from cdi_plan.io.transitions import iter_records
 from cdi_plan.learn import OperatorLearner
 from cdi_plan.planning.walk import format_record, random_walk

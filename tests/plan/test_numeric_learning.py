@@ -9,13 +9,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cdi_plan.exceptions import InputError
+from cdi_plan.io.pddl_write import domain_to_text
 from cdi_plan.io.transitions import iter_records
 from cdi_plan.learn import LearnerConfig, OperatorLearner
 from cdi_plan.learn.numeric import _candidates, common_features
 from cdi_plan.learn.numeric_fit import feature_matrix, fit_effect, monomial_columns, monomials
 from cdi_plan.model import Atom, FluentMap, State, Transition, parse_atom, parse_lifted_atom
 from cdi_plan.numeric import Expr, NumericCondition, NumericEffect
-from cdi_plan.pddl_build import domain_to_text
 
 F = Fraction
 

@@ -13,17 +13,10 @@ from hypothesis import strategies as st
 
 from cdi_plan.domain import Domain, Operator, Signature
 from cdi_plan.exceptions import InputError
-from cdi_plan.io.pddl_files import (
-    parse_domain_text,
-    parse_problem_text,
-    read_domain,
-    read_problem,
-    write_domain,
-    write_problem,
-)
-from cdi_plan.io.problem_text import problem_to_text
+from cdi_plan.io.pddl_names import NameMap
+from cdi_plan.io.pddl_read import parse_domain_text, parse_problem_text, read_domain, read_problem
+from cdi_plan.io.pddl_write import domain_to_text, problem_to_text, write_domain, write_problem
 from cdi_plan.model import Atom
-from cdi_plan.pddl_build import NameMap, domain_to_text
 from cdi_plan.problem import Comparison, Goal
 from tests.plan.planning_strategies import domains, problems
 
@@ -208,7 +201,12 @@ def test_unexpected_end_of_file() -> None:
         ("(not (at r1))", "(not (at r9))", "r9", "unknown object 'r9'"),
         ("(at r1) (link", "(at d1) (link", "d1", "of type 'door', not 'room'"),
         ("d1 - door", "d1 - portal", "portal", "type 'portal'"),
-        ("(:domain rooms)", "(:domain houses)", "houses", "domain 'houses'"),
+        (
+            "(:domain rooms)\n  (:objects r1 r2 - room d1 - door)\n  (:init (at r1)",
+            "(:domain houses)\n  (:objects r1 r2 - room d1 - door)\n  (:init (at r1 r2)",
+            "at",
+            "for domain 'houses', not 'rooms', and does not fit it: .* takes 1",
+        ),
     ],
 )
 def test_problem_must_fit_the_domain(old: str, new: str, token: str, message: str) -> None:
@@ -220,6 +218,15 @@ def test_problem_must_fit_the_domain(old: str, new: str, token: str, message: st
     assert err.path == "p.pddl" and err.line is not None and err.column is not None
     line = text.splitlines()[err.line - 1]
     assert line[err.column - 1 :].lower().startswith(token)
+
+
+def test_a_problem_naming_another_domain_is_read_when_it_fits() -> None:
+    # a learned domain is called 'learned'; the problems it plans name the true domain
+    domain = parse_domain_text(ROOMS.replace("(domain rooms)", "(domain learned)"))
+    problem = parse_problem_text(ROOMS_PROBLEM, domain, "p.pddl")
+    assert problem.domain_name == "rooms"
+    with pytest.raises(InputError, match=r"is for domain 'rooms', not 'learned'.*'lnk'"):
+        parse_problem_text(ROOMS_PROBLEM.replace("(link", "(lnk", 1), domain, "p.pddl")
 
 
 def test_domain_actions_must_use_declared_symbols() -> None:
@@ -301,7 +308,7 @@ def test_grammar_cache_is_used_and_can_be_disabled(tmp_path: Path) -> None:
     import subprocess
 
     code = (
-        "from cdi_plan.io.pddl_files import read_domain, read_problem\n"
+        "from cdi_plan.io.pddl_read import read_domain, read_problem\n"
         f"d = read_domain({str(ROOT / 'domains' / 'rooms.pddl')!r})\n"
         f"p = read_problem({str(ROOT / 'problems' / 'rooms-key.pddl')!r}, d)\n"
         "print(len(d.operators), len(p.objects))"

@@ -8,9 +8,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cdi_plan.domain import Domain, Operator, Signature
+from cdi_plan.io.pddl_names import NameMap
+from cdi_plan.io.pddl_write import domain_to_text, format_number
 from cdi_plan.learn import OperatorLearner
 from cdi_plan.model import Atom, State, Transition, parse_atom
-from cdi_plan.pddl_build import NameMap, domain_to_text, format_number
 
 from .random_strips import random_walk
 

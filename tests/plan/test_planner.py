@@ -13,7 +13,7 @@ import pytest
 
 from cdi_plan.domain import Domain, Operator, Signature
 from cdi_plan.exceptions import InputError, PlanningError
-from cdi_plan.io.pddl_files import read_domain, read_problem
+from cdi_plan.io.pddl_read import read_domain, read_problem
 from cdi_plan.model import Atom, State
 from cdi_plan.planning.cache import PlanCache
 from cdi_plan.planning.enhsp import RawAnswer, parse_output
@@ -49,7 +49,7 @@ def leftover_tmp(folder: Path) -> set[str]:
 def test_import_cdi_plan_loads_neither_unified_planning_nor_torch() -> None:
     code = (
         "import sys, cdi_plan, cdi_plan.planning.planner, cdi_plan.imaginary, cdi_plan.costs, "
-        "cdi_plan.io.pddl_files, cdi_plan.cli.plan, cdi_plan.pruning\n"
+        "cdi_plan.io.pddl_read, cdi_plan.io.pddl_write, cdi_plan.evaluate, cdi_plan.cli.plan\n"
         "bad = sorted(m for m in sys.modules if m.split('.')[0] in ('unified_planning', 'torch'))\n"
         "print(','.join(bad))"
     )
@@ -354,7 +354,7 @@ def test_jvm_options_reach_java_and_do_not_change_the_plan() -> None:
 
 @pytest.mark.java
 def test_numeric_domain_plans_and_states_carry_exact_fluents() -> None:
-    from cdi_plan.io.pddl_files import parse_domain_text, parse_problem_text
+    from cdi_plan.io.pddl_read import parse_domain_text, parse_problem_text
     from tests.plan.test_pddl_files import NUMERIC
 
     domain = parse_domain_text(NUMERIC)
@@ -381,7 +381,7 @@ def test_numeric_domain_plans_and_states_carry_exact_fluents() -> None:
 @pytest.mark.java
 def test_a_grounding_that_adds_and_deletes_an_atom_is_read_as_pddl_does() -> None:
     """ENHSP applies deletes last, PDDL adds last: move(a, a) must not be taken to leave a."""
-    from cdi_plan.io.pddl_files import parse_domain_text, parse_problem_text
+    from cdi_plan.io.pddl_read import parse_domain_text, parse_problem_text
     from cdi_plan.planning.planner import plan as plan_fn
 
     domain = parse_domain_text(

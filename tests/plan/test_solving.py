@@ -117,7 +117,11 @@ def test_false_plans_unsolvable_and_unreadable_learned_domains() -> None:
     broken = solving.solve_check(SOLVING / "chain-broken.pddl", CHAIN, [CHAIN_P01])
     (result,) = broken.results
     assert result.status is solving.SolveStatus.ERROR
-    assert re.match(r"\S*chain-broken\.pddl:7:\d+: cannot interpret \(linked", result.message)
+    assert re.match(
+        r"\S*chain-broken\.pddl:7:36: \(linked \?from \?to\) uses predicate 'linked', which "
+        "the domain does not declare$",
+        result.message,
+    ), result.message
     assert broken.to_json()["results"][0]["status"] == "error"
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from cdi_plan.io.pddl_files import read_domain
+from cdi_plan.io.pddl_read import read_domain
 from cdi_plan.io.transitions import iter_records
 from cdi_plan.model import Atom, parse_atom
 from cdi_plan.problem import Goal

@@ -1,14 +1,16 @@
-"""Build `pddl` library objects from :class:`~cdi_plan.domain.Domain` values, and back.
+"""Print :class:`~cdi_plan.domain.Domain` and :class:`~cdi_plan.problem.Problem` values as PDDL.
 
-This is the only module that constructs objects of the ``pddl`` package. Printing is canonical:
-the same domain always gives the same text, and names are sanitised into valid PDDL identifiers
-(``[a-z][-_a-z0-9]*``, lower case since PDDL is case-insensitive; clashes get a numeric suffix).
+The only module that constructs objects of the ``pddl`` package. Printing is canonical: the same
+domain always gives the same text, and names go through a :class:`~cdi_plan.io.pddl_names.NameMap`
+(valid, lower-case PDDL identifiers; clashes get a numeric suffix). A problem printed with the map
+its domain was printed with refers to the same identifiers; objects, facts and fluents are sorted.
+Reading what is printed here (:mod:`cdi_plan.io.pddl_read`) gives back an equal value.
 """
 
 from __future__ import annotations
 
+import os
 import re
-from collections.abc import Iterable
 from fractions import Fraction
 
 from pddl.action import Action
@@ -19,121 +21,33 @@ from pddl.logic.functions import (
     Assign,
     Decrease,
     FunctionExpression,
-    GreaterEqualThan,
-    GreaterThan,
     Increase,
-    LesserEqualThan,
-    LesserThan,
     NumericFunction,
     NumericValue,
     Plus,
     Times,
 )
-from pddl.logic.functions import EqualTo as NumericEqualTo
 from pddl.logic.predicates import EqualTo
 from pddl.requirements import Requirements
 
 from cdi_plan.domain import OBJECT, Domain, Operator, Signature
+from cdi_plan.io.files import write_text_atomic
+from cdi_plan.io.pddl_names import TOTAL_COST, NameMap
+from cdi_plan.io.pddl_numeric import COMPARISONS
 from cdi_plan.model import Atom, Number, is_variable
 from cdi_plan.numeric import Expr, NumericCondition, NumericEffect
+from cdi_plan.problem import Problem
 
-__all__ = ["NameMap", "domain_to_pddl", "domain_to_text", "format_number"]
+__all__ = [
+    "domain_to_pddl",
+    "domain_to_text",
+    "format_number",
+    "problem_to_text",
+    "write_domain",
+    "write_problem",
+]
 
-_VALID = re.compile(r"^[a-z][-_a-z0-9]*$")
-_RESERVED = frozenset(
-    {
-        "and",
-        "or",
-        "not",
-        "imply",
-        "forall",
-        "exists",
-        "when",
-        "either",
-        "define",
-        "domain",
-        "problem",
-        "increase",
-        "decrease",
-        "assign",
-        "scale-up",
-        "scale-down",
-        "total-cost",
-        "number",
-        "object",
-    }
-)
-TOTAL_COST = "total-cost"
-ROOT_TYPE = "entity"
-"""The declared root type of typed domains, parent of every other type."""
-_COMPARATORS = {
-    ">=": GreaterEqualThan,
-    ">": GreaterThan,
-    "<=": LesserEqualThan,
-    "<": LesserThan,
-    "=": NumericEqualTo,
-}
-
-
-class NameMap:
-    """An injective map from arbitrary names to valid PDDL identifiers.
-
-    Each kind of name (``type``, ``predicate``, ``object``, ...) maps its names on its own, but
-    the identifiers are unique across kinds (variables excepted), since unified-planning refuses
-    a type and an object of the same name. A name keeps its identifier once given, so callers
-    register the names users see most (objects, predicates, actions) before types.
-    """
-
-    def __init__(self) -> None:
-        self._maps: dict[str, dict[str, str]] = {}
-        self._used: dict[str, set[str]] = {"variable": set(), "": {OBJECT}}
-        self.root: str = OBJECT
-        """The identifier of the root type: ``object``, or a declared ``entity`` in a typed
-        domain (the ``pddl`` parser rejects ``?x - object``, and an untyped variable in a typed
-        list would take the next variable's type)."""
-
-    def __call__(self, kind: str, name: str) -> str:
-        """Return the identifier of ``name`` in namespace ``kind``."""
-        table = self._maps.setdefault(kind, {})
-        if name in table:
-            return table[name]
-        if kind == "type" and name == OBJECT:
-            return self.root
-        used = self._used["variable" if kind == "variable" else ""]
-        base = _sanitise(name)
-        if base in _RESERVED and kind != "variable":
-            base += "_"
-        candidate, i = base, 1
-        while candidate in used:
-            i += 1
-            candidate = f"{base}-{i}" if kind != "type" else f"{base}-type{'' if i == 2 else i}"
-        table[name] = candidate
-        used.add(candidate)
-        return candidate
-
-    def declare_root(self) -> str:
-        """Make the root type a declared ``entity`` type (once) and return its identifier."""
-        if self.root == OBJECT:
-            self.root = self("type", ROOT_TYPE)
-        return self.root
-
-    def renamed(self) -> dict[str, dict[str, str]]:
-        """Return, per namespace, the names that had to change."""
-        return {
-            kind: {k: v for k, v in table.items() if k != v}
-            for kind, table in self._maps.items()
-            if any(k != v for k, v in table.items())
-        }
-
-
-def _sanitise(name: str) -> str:
-    text = name.lower()
-    if _VALID.match(text):
-        return text
-    text = re.sub(r"[^-_a-z0-9]", "_", text)
-    if not text or not text[0].isalpha():
-        text = "n" + text
-    return text
+_COMPARATORS = {op: cls for cls, op in COMPARISONS.items()}
 
 
 def format_number(value: Number) -> str:
@@ -337,6 +251,90 @@ def tidy(text: str) -> str:
     return "\n".join(line.rstrip() for line in text.splitlines()) + "\n"
 
 
-def atoms_text(atoms: Iterable[Atom]) -> list[str]:
-    """Return the PDDL strings of ``atoms``, sorted."""
-    return sorted(str(a) for a in atoms)
+# ---- problems
+
+
+def _ground_atom(atom: Atom, names: NameMap, kind: str = "predicate") -> str:
+    parts = [names(kind, atom.name), *(names("object", a) for a in atom.args)]
+    return f"({' '.join(parts)})"
+
+
+def _problem_objects(problem: Problem, domain: Domain, names: NameMap) -> list[str]:
+    constants = {c for c, _ in domain.constants}
+    by_type: dict[str, list[str]] = {}
+    for obj, typ in problem.objects:
+        if obj not in constants:
+            by_type.setdefault(typ, []).append(names("object", obj))
+    lines = []
+    for typ in sorted(by_type):
+        objs = " ".join(sorted(by_type[typ]))
+        printed = names("type", typ)  # 'object' prints as the domain's declared root, if any
+        lines.append(f"{objs} - {printed}" if printed != OBJECT else objs)
+    return lines
+
+
+def _goal(problem: Problem, names: NameMap) -> str:
+    goal = problem.goal
+    parts = [_ground_atom(a, names) for a in sorted(goal.positive)]
+    parts += [f"(not {_ground_atom(a, names)})" for a in sorted(goal.negative)]
+    parts += [
+        f"({c.op} {_ground_atom(c.fluent, names, 'function')} {format_number(c.value)})"
+        for c in goal.numeric
+    ]
+    if len(parts) == 1:
+        return parts[0]
+    return f"(and {' '.join(parts)})"
+
+
+def problem_to_text(problem: Problem, domain: Domain, names: NameMap | None = None) -> str:
+    """Return the canonical PDDL text of ``problem`` for ``domain``, ending with a newline.
+
+    When the domain has action costs the initial state sets ``(total-cost)`` to 0 and the metric
+    is ``(:metric minimize (total-cost))``.
+    """
+    names = names if names is not None else NameMap()
+    init = sorted(_ground_atom(a, names) for a in problem.init.facts)
+    init += sorted(
+        f"(= {_ground_atom(f, names, 'function')} {format_number(v)})"
+        for f, v in problem.init.fluents.items()
+    )
+    costs = domain.has_costs or problem.metric == TOTAL_COST
+    if costs:
+        init.append(f"(= ({TOTAL_COST}) 0)")
+    lines = [
+        f"(define (problem {names('problem', problem.name)})",
+        f"    (:domain {names('domain', domain.name)})",
+    ]
+    objects = _problem_objects(problem, domain, names)
+    if objects:
+        lines.append("    (:objects " + "\n        ".join(objects) + ")")
+    lines.append("    (:init " + "\n        ".join(init) + ")" if init else "    (:init)")
+    lines.append(f"    (:goal {_goal(problem, names)})")
+    if costs:
+        lines.append(f"    (:metric minimize ({TOTAL_COST}))")
+    lines.append(")")
+    return "\n".join(lines) + "\n"
+
+
+def write_domain(
+    path: str | os.PathLike[str], domain: Domain, names: NameMap | None = None
+) -> NameMap:
+    """Write ``domain`` as canonical PDDL, atomically; return the name map (pass it to problems).
+
+    :raises InputError: the path cannot be written (:func:`~cdi_plan.io.files.write_text_atomic`).
+    """
+    names = names if names is not None else NameMap()
+    write_text_atomic(path, domain_to_text(domain, names))
+    return names
+
+
+def write_problem(
+    path: str | os.PathLike[str],
+    problem: Problem,
+    domain: Domain,
+    names: NameMap | None = None,
+) -> NameMap:
+    """Write ``problem`` (for ``domain``) as canonical PDDL, atomically; return the name map."""
+    names = names if names is not None else NameMap()
+    write_text_atomic(path, problem_to_text(problem, domain, names))
+    return names
