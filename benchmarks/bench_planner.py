@@ -37,6 +37,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from cdi_plan.domain import Domain  # noqa: E402
+from cdi_plan.imagine.pruning import prune  # noqa: E402
 from cdi_plan.io.pddl_read import read_domain, read_problem  # noqa: E402
 from cdi_plan.io.pddl_write import domain_to_text  # noqa: E402
 from cdi_plan.model import Atom  # noqa: E402
@@ -45,7 +46,6 @@ from cdi_plan.planning.enhsp import ENHSP_SEARCH, find_jar, find_java  # noqa: E
 from cdi_plan.planning.enhsp_launch import ClassArchive  # noqa: E402
 from cdi_plan.planning.planner import Planner, PlannerConfig, plan  # noqa: E402
 from cdi_plan.problem import Problem  # noqa: E402
-from cdi_plan.pruning import prune  # noqa: E402
 
 FIX = ROOT / "tests" / "fixtures" / "domains"
 PROBLEMS = [

@@ -53,10 +53,10 @@ from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.utils import set_random_seed
 
-from cdi_plan.costs import CostRule, CostRuleConfig, ReplanSchedule
 from cdi_plan.domain import Domain, Operator
-from cdi_plan.hypotheses import literal_name
-from cdi_plan.imaginary import ImaginaryConfig, ImaginaryDomain
+from cdi_plan.imagine.costs import CostRule, CostRuleConfig, ReplanSchedule
+from cdi_plan.imagine.domain import ImaginaryConfig, ImaginaryDomain
+from cdi_plan.imagine.hypotheses import literal_name
 from cdi_plan.io.transitions import transition_to_json
 from cdi_plan.model import Atom, State, Transition
 from cdi_plan.problem import Goal, Problem

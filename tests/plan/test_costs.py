@@ -7,14 +7,14 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from cdi_plan.costs import (
+from cdi_plan.domain import Domain, Operator
+from cdi_plan.imagine.costs import (
     CostRule,
     CostRuleConfig,
     ReplanSchedule,
     scale_costs,
     update_costs,
 )
-from cdi_plan.domain import Domain, Operator
 
 THETA = Fraction(21, 20)
 positive_costs = st.fractions(min_value=Fraction(1, 100), max_value=1000, max_denominator=100)

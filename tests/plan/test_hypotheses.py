@@ -7,13 +7,13 @@ from pathlib import Path
 
 import pytest
 
-from cdi_plan.hypotheses import (
+from cdi_plan.imagine.domain import ImaginaryConfig, ImaginaryDomain
+from cdi_plan.imagine.hypotheses import (
     candidate_literals,
     ground_atoms,
     hypothesis_operator,
     literal_name,
 )
-from cdi_plan.imaginary import ImaginaryConfig, ImaginaryDomain
 from cdi_plan.io.pddl_read import parse_domain_text, read_domain
 from cdi_plan.model import State, Transition, parse_atom
 from cdi_plan.problem import Goal, Problem

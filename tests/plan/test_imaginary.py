@@ -10,13 +10,13 @@ from hypothesis import strategies as st
 
 from cdi_plan.domain import Domain, Operator, Signature
 from cdi_plan.exceptions import InputError, LearningError
-from cdi_plan.imaginary import ImaginaryConfig, ImaginaryDomain
+from cdi_plan.imagine.domain import ImaginaryConfig, ImaginaryDomain
+from cdi_plan.imagine.pruning import dominates, equivalent, prune
 from cdi_plan.io.pddl_names import NameMap
 from cdi_plan.io.pddl_read import parse_domain_text, read_domain, read_problem
 from cdi_plan.learn import LearnerConfig, OperatorLearner
 from cdi_plan.model import Atom, State, Transition
 from cdi_plan.planning.planner import plan
-from cdi_plan.pruning import dominates, equivalent, prune
 from tests.plan.planning_strategies import operators
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -48,7 +48,7 @@ def leftover_tmp(folder: Path) -> set[str]:
 
 def test_import_cdi_plan_loads_neither_unified_planning_nor_torch() -> None:
     code = (
-        "import sys, cdi_plan, cdi_plan.planning.planner, cdi_plan.imaginary, cdi_plan.costs, "
+        "import sys, cdi_plan, cdi_plan.planning.planner, cdi_plan.imagine, "
         "cdi_plan.io.pddl_read, cdi_plan.io.pddl_write, cdi_plan.evaluate, cdi_plan.cli.plan\n"
         "bad = sorted(m for m in sys.modules if m.split('.')[0] in ('unified_planning', 'torch'))\n"
         "print(','.join(bad))"

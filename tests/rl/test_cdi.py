@@ -284,8 +284,8 @@ def test_a_hypothesis_attempted_too_long_gets_dearer() -> None:
 
 
 def test_repair_tests_refute_where_the_operator_still_fails_and_confirm_where_it_works() -> None:
-    from cdi_plan.hypotheses import literal_name
-    from cdi_plan.imaginary import ImaginaryDomain
+    from cdi_plan.imagine.domain import ImaginaryDomain
+    from cdi_plan.imagine.hypotheses import literal_name
     from cdi_plan.model import State, Transition
     from cdi_rl.cdi import RepairTests
     from cdi_rl.envs import make_world, run_plan
@@ -347,7 +347,7 @@ def test_repair_tests_refute_where_the_operator_still_fails_and_confirm_where_it
 def test_a_repair_runs_on_the_known_executor_after_the_operator_that_prepares_it(
     tmp_path: Path,
 ) -> None:
-    from cdi_plan.hypotheses import hypothesis_operator
+    from cdi_plan.imagine.hypotheses import hypothesis_operator
     from cdi_rl.cdi import StretchIPT
     from cdi_rl.envs import make_world
     from cdi_rl.envs.observation import field_slice

@@ -12,9 +12,9 @@ grows from a stream of transitions:
 - a learned operator whose effects are those the failed grounding should have had carries the
   failed grounding's exclusion too, until some transition achieves those effects: lifting must
   not re-enable, under a new name, the very grounding that failed;
-- with ``prune`` on, dominated operators are dropped (:mod:`cdi_plan.pruning`);
+- with ``prune`` on, dominated operators are dropped (:mod:`cdi_plan.imagine.pruning`);
 - operator costs start at the known cost (learned: the fewest low-level steps seen) and are
-  scaled by the θ rule (:mod:`cdi_plan.costs`) through :meth:`ImaginaryDomain.scale`.
+  scaled by the θ rule (:mod:`cdi_plan.imagine.costs`) through :meth:`ImaginaryDomain.scale`.
 
 :meth:`ImaginaryDomain.domain` returns the current ``sigma_im`` as a frozen :class:`Domain`
 (rebuilt only after a change); :meth:`ImaginaryDomain.to_text` prints it as PDDL at any time.
@@ -29,7 +29,7 @@ from fractions import Fraction
 
 from cdi_plan.domain import Domain, Operator, Signature, ground
 from cdi_plan.exceptions import InputError, LearningError
-from cdi_plan.hypotheses import (
+from cdi_plan.imagine.hypotheses import (
     Hypothesis,
     candidate_literals,
     ground_atoms,
@@ -37,11 +37,11 @@ from cdi_plan.hypotheses import (
     literal_holds,
     literal_name,
 )
+from cdi_plan.imagine.pruning import effect_matches, prune, shape, subsumes
 from cdi_plan.io.pddl_names import NameMap
 from cdi_plan.io.pddl_write import domain_to_text
 from cdi_plan.learn import LearnerConfig, OperatorLearner, constrain
 from cdi_plan.model import Atom, Number, State, Transition, is_variable
-from cdi_plan.pruning import effect_matches, prune, shape, subsumes
 
 __all__ = ["ImaginaryConfig", "ImaginaryDomain"]
 
@@ -70,7 +70,8 @@ class ImaginaryConfig:
     they are)."""
     hypotheses: bool = True
     """For a known grounding that failed in a recorded state, offer the imagined repairs of
-    :mod:`cdi_plan.hypotheses` (the grounding with one more precondition that was false there)."""
+    :mod:`cdi_plan.imagine.hypotheses` (the grounding with one more precondition that was false
+    there)."""
     hypothesis_cost: int = 1
     """What an untested hypothesis costs on top of its operator when its literal's predicate
     is one no known operator mentions (``locked``, ``light_on`` in ``pickplace``): what the
@@ -145,8 +146,8 @@ class ImaginaryDomain:
         A known operator is constrained (see the module documentation); a learned one gets the
         grounding excluded until a later transition achieves its effects. With the failure
         state ``state`` (``s_f``) of a known grounding, ``sigma_im`` also offers the imagined
-        repairs of :mod:`cdi_plan.hypotheses` until a transition achieves its effects. A later
-        failure of the same grounding in another state *refutes*: only the repairs whose
+        repairs of :mod:`cdi_plan.imagine.hypotheses` until a transition achieves its effects. A
+        later failure of the same grounding in another state *refutes*: only the repairs whose
         literal is false there too remain (testing a repair where it holds, as
         :mod:`cdi_rl.cdi` does, refutes it).
 
@@ -256,7 +257,7 @@ class ImaginaryDomain:
         return self._origins.get(name, name)
 
     def hypotheses(self) -> tuple[Hypothesis, ...]:
-        """Return the repairs ``sigma_im`` offers now (see :mod:`cdi_plan.hypotheses`)."""
+        """Return the repairs ``sigma_im`` offers now (see :mod:`cdi_plan.imagine.hypotheses`)."""
         return tuple(h for h, _ in self.hypothesis_operators())
 
     def hypothesis_operators(self) -> tuple[tuple[Hypothesis, Operator], ...]:
