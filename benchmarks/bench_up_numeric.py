@@ -86,12 +86,12 @@ def scaled(text: str, k: int) -> str:
 def undefined_numeric(domain: Path, problem: Path) -> list[str]:
     """Return ``(f a ...)`` for each numeric fluent the problem leaves without initial value."""
     from cdi_plan.planning.up_reader import read_problem
-    from cdi_plan.planning.walk import _atom_key, _fluent_exps
+    from cdi_plan.planning.walk import _atom, _fluent_exps
 
     prob = read_problem(domain, problem)
     explicit = prob.explicit_initial_values
     return [
-        _atom_key(fluent.name, exp.args)
+        str(_atom(fluent.name, exp.args))
         for fluent in prob.fluents
         if not fluent.type.is_bool_type()
         for exp in _fluent_exps(prob, fluent)

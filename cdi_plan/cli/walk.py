@@ -6,6 +6,7 @@ import os
 import sys
 import tempfile
 from collections.abc import Iterable
+from dataclasses import replace
 from pathlib import Path
 from typing import TextIO
 
@@ -75,12 +76,19 @@ def main(
     try:
         for path in (domain, problem, *more_problems):
             _check_file(path)
-        from cdi_plan.planning.walk import format_record, random_walk
+        from cdi_plan.io.transitions import transition_to_json
+        from cdi_plan.planning.walk import random_walk
 
         records = random_walk(
             domain, [problem, *more_problems], n, seed=seed, episode_length=episode_length
         )
-        lines = (format_record(r, with_action=not no_action) + "\n" for r in records)
+        lines = (
+            transition_to_json(
+                replace(r.transition, action=None) if no_action else r.transition, r.objects
+            )
+            + "\n"
+            for r in records
+        )
         count = _write(lines, output)
     except InputError as err:
         click.echo(str(err), err=True)

@@ -10,18 +10,16 @@ own ``get_applicable_actions`` tests all of them every step and, in 1.3, crashes
 problems while grounding.)
 
 A walk restarts from the initial state every ``episode_length`` steps and whenever no action is
-applicable (a dead end). :func:`format_record` writes a record as one JSON line in the format of
-``docs/transitions.md``, with numbers written exactly.
+applicable (a dead end). It yields the records of the transitions format (``docs/transitions.md``):
+:func:`cdi_plan.io.transitions.transition_to_json` writes them, numbers exactly.
 """
 
 from __future__ import annotations
 
 import itertools
-import json
 import os
 import random
 from collections.abc import Container, Iterator, Mapping, Sequence
-from dataclasses import dataclass
 from fractions import Fraction
 
 import unified_planning.model as up_model
@@ -30,37 +28,14 @@ from unified_planning.exceptions import UPInvalidActionError
 from unified_planning.model.walkers import StateEvaluator
 
 from cdi_plan.exceptions import InputError
-from cdi_plan.io.transitions import number_text
+from cdi_plan.io.transitions import Record
+from cdi_plan.model import EMPTY_FLUENTS, Atom, FluentMap, Number, State, Transition
 from cdi_plan.planning.up_reader import quiet_environment, read_problem
 
-__all__ = ["MAX_GROUNDINGS", "WalkRecord", "format_record", "random_walk"]
-
-Number = int | Fraction
-Value = bool | Number
+__all__ = ["MAX_GROUNDINGS", "random_walk"]
 
 MAX_GROUNDINGS = 2_000_000
 """Problems with more action groundings than this are refused (the walk would be too slow)."""
-
-
-@dataclass(frozen=True, slots=True)
-class WalkRecord:
-    """One simulated transition.
-
-    :ivar state: the pre-state: every true boolean atom (mapped to ``True``) and every numeric
-        fluent with its value; atoms are written ``(name arg ...)``.
-    :ivar next_state: the post-state, in the same form.
-    :ivar action: the grounded action, ``(name arg ...)``.
-    :ivar episode: the episode id (episodes are numbered from 0 across all problems).
-    :ivar objects: object name to its most specific type, on the first record of an episode only.
-    :ivar cost: the action's cost when the problem defines action costs and it is positive.
-    """
-
-    state: Mapping[str, Value]
-    next_state: Mapping[str, Value]
-    action: str
-    episode: str
-    objects: Mapping[str, str] | None = None
-    cost: Number | None = None
 
 
 def random_walk(
@@ -70,11 +45,15 @@ def random_walk(
     *,
     seed: int = 0,
     episode_length: int = 50,
-) -> Iterator[WalkRecord]:
+) -> Iterator[Record]:
     """Yield ``n`` random-walk transitions over ``problems``, one episode per problem in turn.
 
     Episode ``k`` walks problem ``k mod len(problems)``. A problem whose initial state has no
-    applicable action is skipped from then on.
+    applicable action is skipped from then on. Record ``i`` (from 1) is line ``i`` of the
+    transitions file the walk makes: its state lists every true atom and every numeric fluent,
+    its action is the grounding applied, its episode ``"0"``, ``"1"``, ...; the first record of
+    an episode carries the type of every object (its most specific type), and ``cost`` is set
+    when the problem defines action costs and the action's cost is positive.
 
     :param domain: the PDDL domain file.
     :param problems: one or more PDDL problem files of that domain.
@@ -99,9 +78,11 @@ def random_walk(
             raise InputError("no action is applicable in the initial state", sims[0].path)
         index = live[episode % len(live)]
         steps = 0
-        for record in sims[index].episode(rng, str(episode), min(episode_length, n - produced)):
-            yield record
+        for transition, objects in sims[index].episode(
+            rng, str(episode), min(episode_length, n - produced)
+        ):
             steps += 1
+            yield Record(produced + steps, transition, objects)
         if steps == 0:
             live.remove(index)
             continue
@@ -124,8 +105,13 @@ class _ProblemSim:
         self.costs = _action_costs(self.problem)
         self.fluents = _fluent_keys(self.problem, self.path)
 
-    def episode(self, rng: random.Random, episode: str, length: int) -> Iterator[WalkRecord]:
-        """Yield up to ``length`` transitions from the initial state (fewer at a dead end)."""
+    def episode(
+        self, rng: random.Random, episode: str, length: int
+    ) -> Iterator[tuple[Transition, Mapping[str, str]]]:
+        """Yield up to ``length`` transitions from the initial state (fewer at a dead end).
+
+        Each comes with the object types, given on the first transition of the episode only.
+        """
         state = self.sim.get_initial_state()
         values = self.snapshot(state)
         for step in range(length):
@@ -134,18 +120,18 @@ class _ProblemSim:
                 return
             action, params, next_state = chosen
             next_values = self.snapshot(next_state)
-            yield WalkRecord(
-                state=values,
-                next_state=next_values,
-                action=_atom_key(action.name, params),
-                episode=episode,
-                objects=self.objects if step == 0 else None,
-                cost=self._cost(action, params, state),
+            transition = Transition(
+                values,
+                next_values,
+                _atom(action.name, params),
+                self._cost(action, params, state),
+                episode,
             )
+            yield transition, (self.objects if step == 0 else {})
             state, values = next_state, next_values
 
     def _step(
-        self, rng: random.Random, state: up_model.State, values: Mapping[str, Value]
+        self, rng: random.Random, state: up_model.State, values: State
     ) -> tuple[up_model.Action, tuple[up_model.FNode, ...], up_model.State] | None:
         """Apply a uniformly random applicable grounding; return it and the next state.
 
@@ -159,7 +145,7 @@ class _ProblemSim:
             r = rng.randrange(j, len(ground))
             ground[j], ground[r] = ground[r], ground[j]
             action, params, names = ground[j]
-            if not all(_literal_holds(lit, names, values) for lit in self.literals[action]):
+            if not all(_literal_holds(lit, names, values.facts) for lit in self.literals[action]):
                 continue
             try:
                 next_state = self.sim.apply(state, action, params)
@@ -169,17 +155,18 @@ class _ProblemSim:
                 return action, params, next_state
         return None
 
-    def snapshot(self, state: up_model.State) -> dict[str, Value]:
-        """Return the true atoms and the numeric values of ``state``, keyed by atom string."""
-        out: dict[str, Value] = {}
-        for key, fluent in self.fluents:
+    def snapshot(self, state: up_model.State) -> State:
+        """Return the true atoms and the numeric values of ``state``."""
+        facts: list[Atom] = []
+        numbers: dict[Atom, Number] = {}
+        for atom, fluent in self.fluents:
             value = state.get_value(fluent)
             if value.is_bool_constant():
                 if value.bool_constant_value():
-                    out[key] = True
+                    facts.append(atom)
             else:
-                out[key] = _number(value.constant_value())
-        return out
+                numbers[atom] = _number(value.constant_value())
+        return State(frozenset(facts), FluentMap(numbers) if numbers else EMPTY_FLUENTS)
 
     def _cost(
         self, action: up_model.Action, params: tuple[up_model.FNode, ...], state: up_model.State
@@ -215,7 +202,7 @@ def _undefined_numeric(problem: up_model.Problem) -> str:
             continue
         for exp in _fluent_exps(problem, fluent):
             if exp not in explicit:
-                return _atom_key(fluent.name, exp.args)
+                return str(_atom(fluent.name, exp.args))
     return "?"
 
 
@@ -226,14 +213,14 @@ def _fluent_exps(problem: up_model.Problem, fluent: up_model.Fluent) -> Iterator
         yield em.FluentExp(fluent, [em.ObjectExp(o) for o in combo])
 
 
-def _fluent_keys(problem: up_model.Problem, path: str) -> list[tuple[str, up_model.FNode]]:
+def _fluent_keys(problem: up_model.Problem, path: str) -> list[tuple[Atom, up_model.FNode]]:
     keys = []
     for fluent in problem.fluents:
         if not (fluent.type.is_bool_type() or fluent.type.is_int_type()):
             if not fluent.type.is_real_type():
                 raise InputError(f"fluent {fluent.name} has unsupported type {fluent.type}", path)
         for exp in _fluent_exps(problem, fluent):
-            keys.append((_atom_key(fluent.name, exp.args), exp))
+            keys.append((_atom(fluent.name, exp.args), exp))
     keys.sort(key=lambda kv: kv[0])
     return keys
 
@@ -280,10 +267,10 @@ def _static_fluents(problem: up_model.Problem) -> set[up_model.Fluent]:
     return {f for f in problem.fluents if f.type.is_bool_type() and f not in changed}
 
 
-def _static_true_atoms(problem: up_model.Problem) -> set[str]:
+def _static_true_atoms(problem: up_model.Problem) -> set[Atom]:
     static = _static_fluents(problem)
     return {
-        _atom_key(exp.fluent().name, exp.args)
+        _atom(exp.fluent().name, exp.args)
         for exp, value in problem.initial_values.items()
         if exp.fluent() in static and value.is_true()
     }
@@ -331,12 +318,12 @@ def _term(arg: up_model.FNode, index: Mapping[str, int]) -> _Term | None:
     return None
 
 
-def _literal_holds(literal: _Literal, names: Sequence[str], true_atoms: Container[str]) -> bool:
+def _literal_holds(literal: _Literal, names: Sequence[str], true_atoms: Container[Atom]) -> bool:
     positive, name, terms = literal
-    args = [names[t] if isinstance(t, int) else t for t in terms]
+    args = tuple(names[t] if isinstance(t, int) else t for t in terms)
     if name == "=":
         return (args[0] == args[1]) == positive
-    return (("(" + " ".join([name, *args]) + ")") in true_atoms) == positive
+    return (Atom(name, args) in true_atoms) == positive
 
 
 def _action_costs(problem: up_model.Problem) -> dict[up_model.Action, up_model.FNode]:
@@ -351,8 +338,8 @@ def _action_costs(problem: up_model.Problem) -> dict[up_model.Action, up_model.F
     return {}
 
 
-def _atom_key(name: str, args: Sequence[up_model.FNode]) -> str:
-    return "(" + " ".join([name, *(str(a.object().name) for a in args)]) + ")"
+def _atom(name: str, args: Sequence[up_model.FNode]) -> Atom:
+    return Atom(name, tuple(str(a.object().name) for a in args))
 
 
 def _type_name(t: up_model.Type) -> str:
@@ -365,32 +352,3 @@ def _number(value: object) -> Number:
     if isinstance(value, Fraction) and value.denominator == 1:
         return value.numerator
     return value
-
-
-def format_record(record: WalkRecord, *, with_action: bool = True) -> str:
-    """Return ``record`` as one JSON object (no newline), keys in a fixed order.
-
-    :param with_action: write the ``"action"`` key; without it the line is exploration data.
-    """
-    parts = [
-        f'"state": {_format_state(record.state)}',
-        f'"next_state": {_format_state(record.next_state)}',
-    ]
-    if with_action:
-        parts.append(f'"action": {json.dumps(record.action)}')
-    if record.objects is not None:
-        parts.append(f'"objects": {json.dumps(dict(sorted(record.objects.items())))}')
-    if record.cost is not None:
-        parts.append(f'"cost": {number_text(record.cost)}')
-    parts.append(f'"episode": {json.dumps(record.episode)}')
-    parts.append('"success": true')
-    return "{" + ", ".join(parts) + "}"
-
-
-def _format_state(state: Mapping[str, Value]) -> str:
-    items = []
-    for key in sorted(state):
-        value = state[key]
-        text = ("true" if value else "false") if isinstance(value, bool) else number_text(value)
-        items.append(f"{json.dumps(key)}: {text}")
-    return "{" + ", ".join(items) + "}"

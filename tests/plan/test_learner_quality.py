@@ -8,9 +8,9 @@ import pytest
 
 from cdi_plan.evaluate import evaluate_files
 from cdi_plan.io.pddl_write import write_domain
-from cdi_plan.io.transitions import iter_records
+from cdi_plan.io.transitions import iter_records, transition_to_json
 from cdi_plan.learn import OperatorLearner
-from cdi_plan.planning.walk import format_record, random_walk
+from cdi_plan.planning.walk import random_walk
 
 DOMAINS = Path(__file__).parent.parent / "fixtures" / "domains"
 NAMES = sorted(p.name for p in DOMAINS.iterdir() if (p / "domain.pddl").exists())
@@ -20,7 +20,8 @@ _RESULTS: dict[str, tuple[float, float]] = {}
 def _walk(name: str, n: int = 1000) -> list:
     folder = DOMAINS / name
     problems = sorted(folder.glob("p*.pddl"))
-    lines = (format_record(r) for r in random_walk(folder / "domain.pddl", problems, n, seed=0))
+    walk = random_walk(folder / "domain.pddl", problems, n, seed=0)
+    lines = (transition_to_json(r.transition, r.objects) for r in walk)
     return list(iter_records(lines, f"{name}-walk"))
 
 

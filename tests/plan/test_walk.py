@@ -17,7 +17,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from cdi_plan.exceptions import InputError
-from cdi_plan.io.transitions import number_text
+from cdi_plan.io.transitions import number_text, transition_to_json
 from tests.plan.pddl_oracle import Oracle, initial_atoms
 
 FIXTURES = Path(__file__).parents[1] / "fixtures"
@@ -31,7 +31,7 @@ from cdi_plan.cli.walk import main  # noqa: E402
 
 def _walk(domain: Path, problems: list[Path], n: int, **kw: object) -> list[dict[str, object]]:
     records = walk_mod.random_walk(domain, problems, n, **kw)
-    return [json.loads(walk_mod.format_record(r)) for r in records]
+    return [json.loads(transition_to_json(r.transition, r.objects)) for r in records]
 
 
 def _true(state: dict[str, object]) -> set[str]:
