@@ -130,17 +130,11 @@ def _solve(
 
 def solving_counts(report: SolvingReport) -> dict[str, int]:
     """Return how many problems ended in each of :data:`STATUSES`."""
-    counts = dict.fromkeys(STATUSES, 0)
-    for r in report.results:
-        counts[r.status.value] += 1
-    return counts
+    return {str(k): v for k, v in report.counts().items()}
 
 
 def _solving_json(report: SolvingReport) -> dict[str, Any]:
-    data = report.to_json()
-    data["counts"] = solving_counts(report)
-    data["solving_ratio"] = report.valid / report.problems if report.problems else 0.0
-    return data
+    return report.to_json()
 
 
 def _table(report: EvaluationReport, verbose: bool) -> str:
@@ -171,7 +165,7 @@ def _solving_table(report: SolvingReport) -> str:
     counts = solving_counts(report)
     rows = [f"{'problem':<28} {'status':<10} {'s':>6}  message"]
     for r in report.results:
-        line = f"{Path(r.problem).name:<28} {r.status.value:<10} {r.seconds:>6.1f}  {r.message}"
+        line = f"{Path(r.problem).name:<28} {r.status:<10} {r.seconds:>6.1f}  {r.message}"
         rows.append(line.rstrip())
     summary = ", ".join(f"{counts[s]} {s}" for s in STATUSES)
     rows.append(f"solving ratio {report.valid}/{report.problems} with {report.engine} ({summary})")

@@ -33,7 +33,8 @@ class PlanResult:
     :ivar steps: the ground actions in order (empty unless ``FOUND``; also empty when the initial
         state already satisfies the goal).
     :ivar states: the symbolic state after each step, computed from our domain's effects (the
-        same length as ``steps``); the imaginary states a reward machine is built from.
+        same length as ``steps``); the imaginary states a reward machine is built from. Empty
+        when not computed (the solving check replays its plans in another domain).
     :ivar cost: the plan's cost from the domain's operator costs (1 per step for an operator
         without a cost); ``None`` unless ``FOUND``.
     :ivar engine: the engine that produced the result.
@@ -67,9 +68,12 @@ class PlanResult:
     def to_json(self) -> dict[str, Any]:
         """Return a JSON-ready dictionary of this result.
 
-        Steps are ``(action arg ...)`` strings, each with the state after it (sorted facts and a
-        fluent map); the cost is an int or a fraction string such as ``"21/20"``.
+        Steps are ``(action arg ...)`` strings, each with the state after it when known (sorted
+        facts and a fluent map); the cost is an int or a fraction string such as ``"21/20"``.
         """
+        steps: list[dict[str, Any]] = [{"action": str(a)} for a in self.steps]
+        for step, state in zip(steps, self.states, strict=False):
+            step["state"] = state_to_json(state)
         return {
             "status": self.status.value,
             "engine": self.engine,
@@ -77,10 +81,7 @@ class PlanResult:
             "cached": self.cached,
             "cost": _json_number(self.cost),
             "message": self.message,
-            "steps": [
-                {"action": str(a), "state": state_to_json(s)}
-                for a, s in zip(self.steps, self.states, strict=True)
-            ],
+            "steps": steps,
         }
 
 

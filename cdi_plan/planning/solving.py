@@ -8,54 +8,55 @@ and replayed step by step with unified-planning's sequential simulator: it is va
 step is applicable and the last state satisfies the goal. AMLGym's *solving ratio* is
 ``valid / problems``; its *false plans ratio* ``(solved - valid) / problems``.
 
-A learned domain that unified-planning cannot read, or a planner that fails on it, counts as a
-problem not solved (status ``ERROR``, with the reason), as AMLGym counts syntax errors; a bad true
-domain or problem file is the caller's error (:class:`InputError`).
+The planner's answer is the :class:`~cdi_plan.planning.result.PlanResult` of every cdi planner
+call; each problem's outcome is one of :data:`STATUSES`. A learned domain that cannot be read,
+that cannot read a problem, or on which the planner fails counts as a problem not solved
+(``error``, with the reason), as AMLGym counts syntax errors; a bad true domain or problem file
+is the caller's error (:class:`InputError`), and so is an engine that is not installed
+(:class:`PlanningError`, raised before the first problem). Domains and problems are read and
+checked as every cdi command reads them (:mod:`cdi_plan.io.pddl_read`).
 """
 
 from __future__ import annotations
 
-import enum
 import os
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import unified_planning.model as up_model
-from unified_planning.engines import PlanGenerationResultStatus
 from unified_planning.engines.sequential_simulator import UPSequentialSimulator
-from unified_planning.exceptions import UPException, UPNoRequestedEngineAvailableException
+from unified_planning.exceptions import UPException
 from unified_planning.io import PDDLReader
-from unified_planning.plans import ActionInstance
 
 from cdi_plan.exceptions import InputError, PlanningError
-from cdi_plan.io.pddl_read import declared_types, read_pddl_domain
-from cdi_plan.planning.retype import retype_problem
-from cdi_plan.planning.up_reader import (
-    check_readable,
-    convert_error,
-    quiet_environment,
-    read_problem,
+from cdi_plan.io.pddl_read import (
+    declared_types,
+    parse_pddl_domain,
+    read_pddl_domain,
+    read_pddl_problem,
+    read_text,
 )
+from cdi_plan.model import Atom
+from cdi_plan.planning.result import PlanResult, PlanStatus
+from cdi_plan.planning.retype import retype_problem
+from cdi_plan.planning.up_adapter import check_engine, solve_up_problem
+from cdi_plan.planning.up_reader import convert_error, quiet_environment, read_problem
 
-__all__ = ["ProblemResult", "SolveStatus", "SolvingReport", "solve_check", "solve_problem"]
+if TYPE_CHECKING:
+    import pddl.core
 
+__all__ = ["STATUSES", "Outcome", "ProblemResult", "SolvingReport", "solve_check"]
 
-class SolveStatus(enum.Enum):
-    """How one problem of the solving check ended."""
+Outcome = Literal["valid", "invalid", "unsolvable", "timeout", "error"]
+"""How one problem of the solving check ended: ``valid`` (a plan, valid in the true domain),
+``invalid`` (a plan that fails there: a false plan), ``unsolvable``, ``timeout``, ``error`` (the
+learned domain cannot be read with the problem, or the planner failed on it)."""
 
-    VALID = "valid"
-    """A plan was found with the learned domain and it is valid in the true domain."""
-    INVALID = "invalid"
-    """A plan was found but it fails in the true domain (a false plan)."""
-    UNSOLVABLE = "unsolvable"
-    """The planner reported that the problem has no plan in the learned domain."""
-    TIMEOUT = "timeout"
-    """The planner ran out of time."""
-    ERROR = "error"
-    """The learned domain could not be read or the planner failed; see ``message``."""
+STATUSES: tuple[Outcome, ...] = ("valid", "invalid", "unsolvable", "timeout", "error")
+"""The outcomes, in the order they are printed."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -63,22 +64,38 @@ class ProblemResult:
     """The outcome for one problem.
 
     :ivar problem: the problem file.
-    :ivar status: how it ended.
-    :ivar plan: the plan found with the learned domain, actions written ``(name arg ...)``.
-    :ivar message: why a plan is invalid, or what went wrong; empty when valid.
-    :ivar seconds: wall-clock time of planning and validation.
+    :ivar plan: the planner's answer with the learned domain (steps in its names; no states: the
+        plan is replayed in the true domain, not in ours).
+    :ivar failure: why the plan found fails in the true domain; ``None`` when it is valid or
+        when no plan was found.
+    :ivar seconds: wall-clock time of reading, planning and validation.
     """
 
     problem: str
-    status: SolveStatus
-    plan: tuple[str, ...] = ()
-    message: str = ""
+    plan: PlanResult
+    failure: str | None = None
     seconds: float = 0.0
+
+    @property
+    def status(self) -> Outcome:
+        """Return the outcome (one of :data:`STATUSES`)."""
+        if self.plan.found:
+            return "valid" if self.failure is None else "invalid"
+        outcomes: dict[PlanStatus, Outcome] = {
+            PlanStatus.UNSOLVABLE: "unsolvable",
+            PlanStatus.TIMEOUT: "timeout",
+        }
+        return outcomes.get(self.plan.status, "error")
 
     @property
     def solved(self) -> bool:
         """Return whether the planner found a plan (valid or not)."""
-        return self.status in (SolveStatus.VALID, SolveStatus.INVALID)
+        return self.plan.found
+
+    @property
+    def message(self) -> str:
+        """Return why the plan is invalid or what went wrong; empty when valid."""
+        return self.failure if self.failure is not None else self.plan.message
 
 
 @dataclass(frozen=True, slots=True)
@@ -101,20 +118,29 @@ class SolvingReport:
     @property
     def valid(self) -> int:
         """Return the number of plans that are valid in the true domain."""
-        return sum(r.status is SolveStatus.VALID for r in self.results)
+        return sum(r.status == "valid" for r in self.results)
+
+    def counts(self) -> dict[Outcome, int]:
+        """Return how many problems ended in each of :data:`STATUSES`."""
+        counts = dict.fromkeys(STATUSES, 0)
+        for r in self.results:
+            counts[r.status] += 1
+        return counts
 
     def to_json(self) -> dict[str, Any]:
-        """Return the report as plain JSON-ready data."""
+        """Return the report as plain JSON-ready data, with the counts and the solving ratio."""
         return {
             "engine": self.engine,
             "problems": self.problems,
             "solved": self.solved,
             "valid": self.valid,
+            "counts": self.counts(),
+            "solving_ratio": self.valid / self.problems if self.problems else 0.0,
             "results": [
                 {
                     "problem": r.problem,
-                    "status": r.status.value,
-                    "plan": list(r.plan),
+                    "status": r.status,
+                    "plan": [str(a) for a in r.plan.steps],
                     "message": r.message,
                     "seconds": round(r.seconds, 3),
                 }
@@ -130,6 +156,7 @@ def solve_check(
     *,
     engine: str = "enhsp",
     timeout: float = 60.0,
+    progress: Callable[[ProblemResult], None] | None = None,
 ) -> SolvingReport:
     """Plan every problem with the learned domain and validate the plans in the true domain.
 
@@ -138,117 +165,87 @@ def solve_check(
     :param problems: problem files written for the true domain.
     :param engine: a unified-planning one-shot planner name (``enhsp``, ``fast-downward``, ...).
     :param timeout: seconds per planner call.
-    :raises InputError: the learned domain file is missing, or a true domain or problem file is
-        missing or invalid.
-    :raises PlanningError: the engine is not installed.
+    :param progress: called with each problem's result as it is known.
+    :raises InputError: the learned domain file cannot be read, or the true domain or a problem
+        file is missing or invalid.
+    :raises PlanningError: the engine (or Java, for ENHSP) is not installed.
     """
-    check_readable(learned)
-    _check_engine(engine)
-    results = tuple(
-        solve_problem(learned, true, p, engine=engine, timeout=timeout) for p in problems
-    )
-    return SolvingReport(engine, results)
-
-
-def solve_problem(
-    learned: str | os.PathLike[str],
-    true: str | os.PathLike[str],
-    problem: str | os.PathLike[str],
-    *,
-    engine: str = "enhsp",
-    timeout: float = 60.0,
-) -> ProblemResult:
-    """Run the solving check on one problem (see :func:`solve_check`)."""
-    start = time.perf_counter()
-    true_problem = read_problem(true, problem, quiet_environment())
-    path = str(problem)
-    try:
-        learned_problem = _learned_problem(Path(learned), Path(true), Path(problem))
-    except InputError as e:
-        return ProblemResult(path, SolveStatus.ERROR, message=str(e))
-    except Exception as e:  # unified-planning's reader fails in many ways
-        return ProblemResult(path, SolveStatus.ERROR, message=str(convert_error(e, str(learned))))
-    status, plan, message = _plan(learned_problem, engine, timeout)
-    if plan is None:
-        return ProblemResult(path, status, message=message, seconds=time.perf_counter() - start)
-    steps = tuple(_action_text(a) for a in plan.actions)
-    problem_msg = _replay(true_problem, steps)
-    status = SolveStatus.VALID if problem_msg is None else SolveStatus.INVALID
-    return ProblemResult(path, status, steps, problem_msg or "", time.perf_counter() - start)
-
-
-def _check_engine(engine: str) -> None:
-    env = quiet_environment()
-    if engine not in env.factory.engines:
-        from unified_planning.engines.factory import DEFAULT_ENGINES
-
-        entry = DEFAULT_ENGINES.get(engine)
-        hint = (
-            f"pip install {entry[0].split('.')[0].replace('_', '-')}"
-            if entry
-            else "installed engines: " + ", ".join(sorted(env.factory.engines))
-        )
-        raise PlanningError(f"the planning engine {engine!r} is not available: {hint}")
-
-
-def _learned_problem(learned: Path, true: Path, problem: Path) -> up_model.Problem:
-    """Read ``problem`` with the learned domain, its objects re-typed for that domain."""
-    learned_pddl = read_pddl_domain(learned)
     true_pddl = read_pddl_domain(true)
-    parents = declared_types(true_pddl)
-    learned_types = set(declared_types(learned_pddl))
-    constants = {str(c.name).lower() for c in learned_pddl.constants}
-    typed = bool(learned_types) or any(str(r) == ":typing" for r in learned_pddl.requirements)
-    text = retype_problem(
-        problem.read_text(encoding="utf-8"),
-        parents,
-        learned_types,
-        constants,
-        typed=typed,
-        path=str(problem),
-    )
-    reader = PDDLReader(quiet_environment())
-    return reader.parse_problem_string(learned.read_text(encoding="utf-8"), text)
+    check_engine(engine)
+    checker = _Check(Path(learned), Path(true), true_pddl, engine, timeout)
+    results = []
+    for p in problems:
+        result = checker.solve(Path(p))
+        results.append(result)
+        if progress is not None:
+            progress(result)
+    return SolvingReport(engine, tuple(results))
 
 
-def _plan(problem: up_model.Problem, engine: str, timeout: float) -> tuple[SolveStatus, Any, str]:
-    env = quiet_environment()
-    try:
-        with env.factory.OneshotPlanner(name=engine) as planner:
-            if not planner.supports(problem.kind):
-                return SolveStatus.ERROR, None, f"{engine} does not support the learned domain"
-            result = planner.solve(problem, timeout=timeout)
-    except UPNoRequestedEngineAvailableException as e:
-        raise PlanningError(f"the planning engine {engine!r} is not available") from e
-    except Exception as e:  # engines fail in many ways (Java missing, crashes)
-        return SolveStatus.ERROR, None, f"{engine} failed: {_one_line(e) or type(e).__name__}"
-    st = result.status
-    if result.plan is not None and st in (
-        PlanGenerationResultStatus.SOLVED_SATISFICING,
-        PlanGenerationResultStatus.SOLVED_OPTIMALLY,
-    ):
-        return SolveStatus.VALID, result.plan, ""
-    if st in (
-        PlanGenerationResultStatus.UNSOLVABLE_PROVEN,
-        PlanGenerationResultStatus.UNSOLVABLE_INCOMPLETELY,
-    ):
-        return SolveStatus.UNSOLVABLE, None, f"{engine}: {st.name.lower()}"
-    if st == PlanGenerationResultStatus.TIMEOUT:
-        return SolveStatus.TIMEOUT, None, f"{engine}: no plan within {timeout:g} s"
-    logs = " ".join(m.message.strip() for m in result.log_messages or [] if m.message.strip())
-    return (
-        SolveStatus.ERROR,
-        None,
-        f"{engine} ended with {st.name}" + (f": {logs[:200]}" if logs else ""),
-    )
+class _Check:
+    """The solving check of one learned domain against one true domain."""
+
+    def __init__(
+        self, learned: Path, true: Path, true_pddl: pddl.core.Domain, engine: str, timeout: float
+    ) -> None:
+        self.learned, self.true, self.true_pddl = learned, true, true_pddl
+        self.engine, self.timeout = engine, timeout
+        self.learned_text = read_text(learned)  # a missing file is the caller's error
+        self.learned_pddl: pddl.core.Domain | None = None
+        self.learned_error = ""
+        try:
+            self.learned_pddl = parse_pddl_domain(self.learned_text, str(learned))
+        except InputError as e:  # an invalid learned domain solves nothing
+            self.learned_error = str(e)
+
+    def solve(self, problem: Path) -> ProblemResult:
+        """Run the check on one problem."""
+        start = time.perf_counter()
+        read_pddl_problem(problem, self.true_pddl)  # the caller's file: an error is raised
+        true_problem = read_problem(self.true, problem, quiet_environment())
+        path = str(problem)
+        try:
+            learned_problem = self._learned_problem(problem)
+        except InputError as e:
+            return ProblemResult(path, self._error(str(e)))
+        except Exception as e:  # unified-planning's reader fails in many ways
+            return ProblemResult(path, self._error(str(convert_error(e, str(self.learned)))))
+        plan = self._plan(learned_problem)
+        failure = _replay(true_problem, plan.steps) if plan.found else None
+        return ProblemResult(path, plan, failure, time.perf_counter() - start)
+
+    def _error(self, message: str) -> PlanResult:
+        return PlanResult(PlanStatus.ERROR, engine=self.engine, message=message)
+
+    def _learned_problem(self, problem: Path) -> up_model.Problem:
+        """Read ``problem`` with the learned domain, its objects re-typed for that domain."""
+        if self.learned_pddl is None:
+            raise InputError(self.learned_error)
+        learned_types = set(declared_types(self.learned_pddl))
+        constants = {str(c.name).lower() for c in self.learned_pddl.constants}
+        requirements = {str(r) for r in self.learned_pddl.requirements}
+        text = retype_problem(
+            read_text(problem),
+            declared_types(self.true_pddl),
+            learned_types,
+            constants,
+            typed=bool(learned_types) or ":typing" in requirements,
+            path=str(problem),
+        )
+        reader = PDDLReader(quiet_environment())
+        return reader.parse_problem_string(self.learned_text, text)
+
+    def _plan(self, problem: up_model.Problem) -> PlanResult:
+        try:
+            raw = solve_up_problem(self.engine, problem, self.timeout)
+        except PlanningError as e:
+            return self._error(str(e))
+        return PlanResult(
+            raw.status, raw.actions, engine=self.engine, time=raw.seconds, message=raw.message
+        )
 
 
-def _action_text(inst: ActionInstance) -> str:
-    args = [str(p.object().name) for p in inst.actual_parameters]
-    return "(" + " ".join([inst.action.name, *args]) + ")"
-
-
-def _replay(problem: up_model.Problem, steps: Sequence[str]) -> str | None:
+def _replay(problem: up_model.Problem, steps: Sequence[Atom]) -> str | None:
     """Return why the plan ``steps`` fails in ``problem``, or ``None`` when it is valid."""
     sim = UPSequentialSimulator(problem)
     em = problem.environment.expression_manager
@@ -256,14 +253,13 @@ def _replay(problem: up_model.Problem, steps: Sequence[str]) -> str | None:
     objects = {o.name.lower(): o for o in problem.all_objects}
     state = sim.get_initial_state()
     for i, step in enumerate(steps):
-        name, *args = step.strip("()").split()
-        action = actions.get(_op_key(name))
+        action = actions.get(_op_key(step.name))
         if action is None:
-            return f"step {i + 1} {step}: the true domain has no action {name}"
-        if len(args) != len(action.parameters):
-            return f"step {i + 1} {step}: {name} takes {len(action.parameters)} parameters"
+            return f"step {i + 1} {step}: the true domain has no action {step.name}"
+        if step.arity != len(action.parameters):
+            return f"step {i + 1} {step}: {step.name} takes {len(action.parameters)} parameters"
         params = []
-        for arg, param in zip(args, action.parameters, strict=True):
+        for arg, param in zip(step.args, action.parameters, strict=True):
             obj = objects.get(arg.lower())
             if obj is None or not obj.type.is_subtype(param.type):
                 kind = param.type.name if param.type.is_user_type() else str(param.type)
@@ -284,7 +280,3 @@ def _replay(problem: up_model.Problem, steps: Sequence[str]) -> str | None:
 def _op_key(name: str) -> str:
     """Normalise an action name as the evaluator does: case-insensitive, ``-`` equals ``_``."""
     return name.lower().replace("_", "-")
-
-
-def _one_line(e: BaseException) -> str:
-    return str(e).strip().split("\n", 1)[0].strip()

@@ -10,14 +10,16 @@ unified-planning 1.3 does not validate them (a ``__post__init`` typo).
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import Any
 
 from cdi_plan.exceptions import PlanningError
 from cdi_plan.model import Atom
 from cdi_plan.planning.enhsp import RawAnswer
+from cdi_plan.planning.enhsp_launch import find_java
 from cdi_plan.planning.result import PlanStatus
 
-__all__ = ["available_engines", "install_hint", "run_up"]
+__all__ = ["available_engines", "check_engine", "install_hint", "run_up", "solve_up_problem"]
 
 
 def _import_up() -> Any:
@@ -50,12 +52,26 @@ def available_engines() -> list[str]:
     return sorted(str(name) for name in factory.engines)
 
 
+def check_engine(engine: str) -> None:
+    """Check that the unified-planning engine ``engine`` can run here (and Java, for ENHSP).
+
+    :raises PlanningError: unified-planning, the engine or Java is missing; the message says
+        what to install.
+    """
+    shortcuts = _import_up()
+    if engine not in shortcuts.get_environment().factory.engines:
+        raise PlanningError(install_hint(engine))
+    if engine.startswith("enhsp"):
+        find_java()
+
+
 def _status(up_status: Any) -> PlanStatus:
+    """Map unified-planning's status; an incomplete search that ends is read as unsolvable."""
     from unified_planning.engines import PlanGenerationResultStatus as S
 
     if up_status in (S.SOLVED_SATISFICING, S.SOLVED_OPTIMALLY):
         return PlanStatus.FOUND
-    if up_status == S.UNSOLVABLE_PROVEN:
+    if up_status in (S.UNSOLVABLE_PROVEN, S.UNSOLVABLE_INCOMPLETELY):
         return PlanStatus.UNSOLVABLE
     if up_status == S.TIMEOUT:
         return PlanStatus.TIMEOUT
@@ -70,18 +86,26 @@ def _actions(plan: Any) -> tuple[Atom, ...]:
     return tuple(out)
 
 
-def _solve(engine: str, problem: Any, timeout: float | None) -> Any:
-    from unified_planning.exceptions import UPNoRequestedEngineAvailableException
+def solve_up_problem(engine: str, problem: Any, timeout: float | None = None) -> RawAnswer:
+    """Solve a unified-planning problem with the one-shot engine ``engine``.
 
+    :raises PlanningError: the engine is missing, does not support the problem, or fails
+        (Java missing, a crash); the message is one line.
+    """
+    check_engine(engine)
     shortcuts = _import_up()
+    start = time.perf_counter()
     try:
-        planner = shortcuts.OneshotPlanner(name=engine)
-    except UPNoRequestedEngineAvailableException as e:
-        raise PlanningError(install_hint(engine)) from e
-    with planner:
-        if not planner.supports(problem.kind):
-            raise PlanningError(f"the planner {engine!r} does not support this problem's features")
-        return planner.solve(problem, timeout=timeout)
+        with shortcuts.OneshotPlanner(name=engine) as planner:
+            if not planner.supports(problem.kind):
+                raise PlanningError(f"the planner {engine!r} does not support these features")
+            result = planner.solve(problem, timeout=timeout)
+    except PlanningError:
+        raise
+    except Exception as e:  # engines fail in many ways (Java, crashes, their own errors)
+        first = str(e).strip().split("\n", 1)[0].strip()
+        raise PlanningError(f"{engine} failed: {type(e).__name__}: {first}") from e
+    return _answer(engine, result, time.perf_counter() - start)
 
 
 def run_up(
@@ -89,8 +113,7 @@ def run_up(
 ) -> RawAnswer:
     """Solve PDDL texts with the unified-planning engine ``engine``.
 
-    :raises PlanningError: unified-planning or the engine is not installed, or the engine does
-        not support the problem.
+    :raises PlanningError: as :func:`solve_up_problem`, or unified-planning cannot read the texts.
     """
     _import_up()
     from unified_planning.exceptions import UPException
@@ -101,11 +124,11 @@ def run_up(
         problem = PDDLReader().parse_problem_string(domain_text, problem_text)
     except (UPException, SyntaxError, ValueError) as e:  # pyparsing errors are ValueErrors
         raise PlanningError(f"unified-planning cannot read the problem: {e}") from e
-    try:
-        result = _solve(engine, problem, timeout)
-    except UPException as e:
-        raise PlanningError(f"{engine} failed: {type(e).__name__}: {e}") from e
-    seconds = time.perf_counter() - start
+    answer = solve_up_problem(engine, problem, timeout)
+    return replace(answer, seconds=time.perf_counter() - start)
+
+
+def _answer(engine: str, result: Any, seconds: float) -> RawAnswer:
     status = _status(result.status)
     if status is PlanStatus.FOUND:
         return RawAnswer(status, _actions(result.plan), seconds)

@@ -21,10 +21,22 @@ PROBLEMS = FIX / "problems"
 
 
 def _fake_report(statuses: list[str]) -> object:
-    from cdi_plan.planning.solving import ProblemResult, SolveStatus, SolvingReport
+    from cdi_plan.planning.result import PlanResult, PlanStatus
+    from cdi_plan.planning.solving import ProblemResult, SolvingReport
 
+    plan = {
+        "valid": PlanStatus.FOUND,
+        "invalid": PlanStatus.FOUND,
+        "unsolvable": PlanStatus.UNSOLVABLE,
+        "timeout": PlanStatus.TIMEOUT,
+        "error": PlanStatus.ERROR,
+    }
     results = tuple(
-        ProblemResult(f"p{i}.pddl", SolveStatus(s), message="" if s == "valid" else f"why {s}")
+        ProblemResult(
+            f"p{i}.pddl",
+            PlanResult(plan[s], message="" if plan[s] is PlanStatus.FOUND else f"why {s}"),
+            f"why {s}" if s == "invalid" else None,
+        )
         for i, s in enumerate(statuses)
     )
     return SolvingReport("fake", results)

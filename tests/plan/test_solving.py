@@ -9,6 +9,7 @@ import pddl
 import pytest
 
 from cdi_plan.exceptions import InputError, PlanningError
+from cdi_plan.model import Atom, parse_atom
 from cdi_plan.planning.retype import nearest_type, parse_objects, retype_problem
 
 FIXTURES = Path(__file__).parents[1] / "fixtures"
@@ -82,8 +83,8 @@ def test_true_domain_solves_its_first_solving_fixture(domain: Path) -> None:
     problems = [domain / "s01.pddl"]
     report = solving.solve_check(domain / "domain.pddl", domain / "domain.pddl", problems)
     for result in report.results:
-        assert result.status is solving.SolveStatus.VALID, (result.problem, result.message)
-        assert result.plan and all(step.startswith("(") for step in result.plan)
+        assert result.status == "valid", (result.problem, result.message)
+        assert result.plan.steps and result.plan.engine == "enhsp"
     assert report.solved == report.valid == report.problems == len(problems)
 
 
@@ -91,8 +92,8 @@ def test_true_domain_solves_its_first_solving_fixture(domain: Path) -> None:
 def test_untyped_renamed_domain_gives_valid_plans() -> None:
     problems = [BW / "s01.pddl", BW / "s03.pddl"]
     report = solving.solve_check(SOLVING / "blocksworld-untyped.pddl", BW / "domain.pddl", problems)
-    assert [r.status for r in report.results] == [solving.SolveStatus.VALID] * 2, report.to_json()
-    assert any(step.startswith("(put-down") for step in report.results[0].plan)
+    assert [r.status for r in report.results] == ["valid"] * 2, report.to_json()
+    assert any(step.name == "put-down" for step in report.results[0].plan.steps)
 
 
 @pytest.mark.java
@@ -107,16 +108,16 @@ def test_supertyped_domain_gives_valid_plans(tmp_path: Path) -> None:
 @pytest.mark.java
 def test_false_plans_unsolvable_and_unreadable_learned_domains() -> None:
     bad = solving.solve_check(SOLVING / "chain-nolink.pddl", CHAIN, [GAP, CHAIN_P01])
-    assert [r.status for r in bad.results] == [solving.SolveStatus.INVALID] * 2
+    assert [r.status for r in bad.results] == ["invalid"] * 2
     assert bad.solved == 2 and bad.valid == 0
     assert re.match(
         r"step 1 \(move l1 l3\) is not applicable in the true domain$", bad.results[0].message
     ), bad.results[0].message
     never = solving.solve_check(SOLVING / "chain-never.pddl", CHAIN, [CHAIN_P01])
-    assert never.results[0].status is solving.SolveStatus.UNSOLVABLE and never.solved == 0
+    assert never.results[0].status == "unsolvable" and never.solved == 0
     broken = solving.solve_check(SOLVING / "chain-broken.pddl", CHAIN, [CHAIN_P01])
     (result,) = broken.results
-    assert result.status is solving.SolveStatus.ERROR
+    assert result.status == "error"
     assert re.match(
         r"\S*chain-broken\.pddl:7:36: \(linked \?from \?to\) uses predicate 'linked', which "
         "the domain does not declare$",
@@ -125,35 +126,39 @@ def test_false_plans_unsolvable_and_unreadable_learned_domains() -> None:
     assert broken.to_json()["results"][0]["status"] == "error"
 
 
+def _steps(*texts: str) -> list[Atom]:
+    return [parse_atom(t) for t in texts]
+
+
 def test_replay_reports_why_a_plan_fails() -> None:
     from cdi_plan.planning.up_reader import read_problem
 
     depots = FIXTURES / "domains" / "depots"
     bad = solving._replay(
         read_problem(depots / "domain.pddl", depots / "s01.pddl"),
-        ["(drive crate0 depot0 distributor1)"],
+        _steps("(drive crate0 depot0 distributor1)"),
     )
     assert (
         bad == "step 1 (drive crate0 depot0 distributor1): crate0 is not a truck "
         "of the true problem"
     )
     problem = read_problem(CHAIN, CHAIN_P01)
-    assert solving._replay(problem, ["(move l1 l2)", "(move l2 l3)"]) is None
-    assert solving._replay(problem, ["(move l1 l2)"]) == (
+    assert solving._replay(problem, _steps("(move l1 l2)", "(move l2 l3)")) is None
+    assert solving._replay(problem, _steps("(move l1 l2)")) == (
         "the plan ends in a state that does not satisfy the goal"
     )
-    assert "no action jump" in solving._replay(problem, ["(jump l1 l3)"])
-    assert "l9 is not a loc" in solving._replay(problem, ["(move l1 l9)"])
-    assert "takes 2 parameters" in solving._replay(problem, ["(move l1)"])
+    assert "no action jump" in solving._replay(problem, _steps("(jump l1 l3)"))
+    assert "l9 is not a loc" in solving._replay(problem, _steps("(move l1 l9)"))
+    assert "takes 2 parameters" in solving._replay(problem, _steps("(move l1)"))
     assert "step 2 (move l1 l2) is not applicable" in solving._replay(
-        problem, ["(MOVE l1 l2)", "(move l1 l2)"]
+        problem, _steps("(MOVE l1 l2)", "(move l1 l2)")
     )
 
 
 def test_bad_inputs_and_unknown_engines(tmp_path: Path) -> None:
-    with pytest.raises(InputError, match="no such file"):
+    with pytest.raises(InputError, match=r"none\.pddl: cannot read the file"):
         solving.solve_check(tmp_path / "none.pddl", CHAIN, [CHAIN_P01])
-    with pytest.raises(PlanningError, match="'no-such-planner' is not available"):
+    with pytest.raises(PlanningError, match="knows no engine 'no-such-planner'"):
         solving.solve_check(CHAIN, CHAIN, [CHAIN_P01], engine="no-such-planner")
-    with pytest.raises(InputError, match=r"missing\.pddl: no such file"):
+    with pytest.raises(InputError, match=r"missing\.pddl: cannot read the file"):
         solving.solve_check(CHAIN, CHAIN, [tmp_path / "missing.pddl"])
