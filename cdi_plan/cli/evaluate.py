@@ -1,59 +1,172 @@
-"""``cdi-eval``: score a learned PDDL domain against the true one (AMLGym's syntactic metrics)."""
+"""``cdi-eval``: score a learned PDDL domain against the true one; with problems, solve them too.
+
+The syntactic part is :func:`cdi_plan.evaluate.evaluate_files` (AMLGym's precision and recall,
+extended to numeric preconditions and effects); with ``--problems``, the solving part is
+:func:`cdi_plan.planning.solving.solve_check` on every problem given. See ``docs/evaluation.md``.
+"""
 
 from __future__ import annotations
 
 import json
-import sys
+import re
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
-from cdi_plan.evaluate import CATEGORIES, EvaluationReport, evaluate_files
+from cdi_plan.cli.common import NO_RESULT, fail, reporting_errors
+from cdi_plan.evaluate import ALL_CATEGORIES, CATEGORIES, EvaluationReport, evaluate_files
 from cdi_plan.exceptions import InputError
 
-__all__ = ["main"]
+if TYPE_CHECKING:
+    from cdi_plan.planning.solving import SolvingReport
 
-_LABELS = {"pos_pre": "pre+", "neg_pre": "pre-", "add": "add", "del": "del"}
+__all__ = ["main", "problem_files"]
+
+_LABELS = {
+    "pos_pre": "pre+",
+    "neg_pre": "pre-",
+    "add": "add",
+    "del": "del",
+    "num_pre": "num-pre",
+    "num_eff": "num-eff",
+}
+_DOMAIN_FILE = re.compile(r"\(\s*define\s*\(\s*domain\b", re.IGNORECASE)
 
 
-@click.command(context_settings={"help_option_names": ["-h", "--help"]})
-@click.argument("learned", type=str)
-@click.argument("true", type=str)
+@click.command(name="cdi-eval", context_settings={"help_option_names": ["-h", "--help"]})
+@click.argument("learned", metavar="LEARNED.pddl")
+@click.argument("true", metavar="TRUE.pddl")
+@click.option(
+    "--problems",
+    "problem_paths",
+    multiple=True,
+    metavar="PATH",
+    help="Also plan these problems (written for TRUE) with LEARNED and validate each plan in "
+    "TRUE: a problem file, or a folder (its *.pddl that define no domain). Repeatable.",
+)
+@click.option(
+    "--planner",
+    default="enhsp",
+    show_default=True,
+    help="The unified-planning one-shot engine of the solving check (enhsp for numeric "
+    "domains, fast-downward, pyperplan, ...).",
+)
+@click.option(
+    "--timeout",
+    type=click.FloatRange(min=0, min_open=True),
+    default=60.0,
+    show_default=True,
+    help="Seconds per planner call.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the full report as JSON.")
-@click.option("-v", "--verbose", is_flag=True, help="List the missing and extra literals.")
-def main(learned: str, true: str, as_json: bool, verbose: bool) -> None:
-    """Print per-operator precision and recall of LEARNED against TRUE, and their means.
+@click.option("-v", "--verbose", is_flag=True, help="List the missing and extra parts.")
+def main(
+    learned: str,
+    true: str,
+    problem_paths: tuple[str, ...],
+    planner: str,
+    timeout: float,
+    as_json: bool,
+    verbose: bool,
+) -> None:
+    """Score LEARNED.pddl against TRUE.pddl: precision and recall per operator and category.
 
-    Operators are matched by name (case-insensitive, - and _ equivalent), parameters by position.
-    See docs/evaluation.md. Bad input exits with status 2 and one line 'FILE:LINE: what is wrong'.
+    With --problems, every problem is then planned with LEARNED and its plan validated in TRUE
+    (the solving ratio). Operators are matched by name (case-insensitive, - and _ equivalent),
+    parameters by position. See docs/evaluation.md.
     """
-    try:
-        report = evaluate_files(learned, true)
-    except InputError as err:
-        click.echo(str(err), err=True)
-        sys.exit(2)
+    with reporting_errors():
+        problems = [p for path in problem_paths for p in problem_files(path)]
+        syntactic = evaluate_files(learned, true)
+        solving = _solve(learned, true, problems, planner, timeout) if problems else None
     if as_json:
-        click.echo(json.dumps(report.to_json(), indent=2))
+        data = {"syntactic": syntactic.to_json()}
+        if solving is not None:
+            data["solving"] = solving.to_json()
+        click.echo(json.dumps(data, indent=2))
     else:
-        click.echo(_table(report, verbose))
+        click.echo(_table(syntactic, verbose))
+        if solving is not None:
+            click.echo()
+            click.echo(_solving_table(solving))
+    if solving is not None and solving.counts()["error"] == solving.problems:
+        fail(f"no problem could be planned: {solving.results[0].message}", NO_RESULT)
+
+
+def problem_files(path: str) -> list[Path]:
+    """Return the problem files ``path`` names: itself, or a folder's ``*.pddl`` defining no domain.
+
+    :raises InputError: the path is missing, or a folder holds no problem file.
+    """
+    root = Path(path)
+    if root.is_file():
+        return [root]
+    if not root.is_dir():
+        raise InputError("no such file or folder", path)
+    found = []
+    for file in sorted(root.glob("*.pddl")):
+        try:
+            head = file.read_text(encoding="utf-8-sig")[:4096]
+        except (OSError, UnicodeDecodeError):
+            raise InputError("cannot read the file as UTF-8 text", str(file)) from None
+        if not _DOMAIN_FILE.search(head):
+            found.append(file)
+    if not found:
+        raise InputError("no problem files (*.pddl) in this folder", path)
+    return found
+
+
+def _solve(
+    learned: str, true: str, problems: Sequence[Path], planner: str, timeout: float
+) -> SolvingReport:
+    try:
+        from cdi_plan.planning.solving import solve_check
+    except ImportError:
+        fail("the solving check needs unified-planning and up-enhsp: pip install 'cdi[planner]'")
+        raise
+    return solve_check(learned, true, problems, engine=planner, timeout=timeout)
 
 
 def _table(report: EvaluationReport, verbose: bool) -> str:
-    head = f"{'operator':<24} {'P':>5} {'R':>5}  " + "  ".join(
-        f"{_LABELS[c] + ' P/R':>11}" for c in CATEGORIES
-    )
-    rows = [head]
+    categories = ALL_CATEGORIES if _numeric(report) else CATEGORIES
+    cells = "  ".join(f"{_LABELS[c] + ' P/R':>12}" for c in categories)
+    rows = [f"{'operator':<24} {'P':>5} {'R':>5}  {cells}"]
     for op in report.operators:
         total = op.score()
-        cells = "  ".join(f"{s.precision:>5.2f}/{s.recall:<5.2f}" for s in op.scores)
+        cells = "  ".join(_pr(op.score(c).precision, op.score(c).recall) for c in categories)
         name = op.name if op.learned is not None else f"{op.name} (missing)"
-        rows.append(f"{name:<24} {total.precision:>5.2f} {total.recall:>5.2f}  {cells}".rstrip())
+        rows.append(f"{name:<24} {total.precision:>5.2f} {total.recall:>5.2f}  {cells}")
         if verbose:
-            rows += [f"    - {_LABELS[c]} {lit}" for c, lit in op.missing]
-            rows += [f"    + {_LABELS[c]} {lit}" for c, lit in op.extra]
-    cells = "  ".join(
-        f"{report.macro_precision(c):>5.2f}/{report.macro_recall(c):<5.2f}" for c in CATEGORIES
-    )
-    rows.append(f"{'mean':<24} {report.precision:>5.2f} {report.recall:>5.2f}  {cells}".rstrip())
+            rows += [f"    - {_LABELS[c]} {t}" for c, t in (*op.missing, *op.numeric_missing)]
+            rows += [f"    + {_LABELS[c]} {t}" for c, t in (*op.extra, *op.numeric_extra)]
+    cells = "  ".join(_pr(report.macro_precision(c), report.macro_recall(c)) for c in categories)
+    rows.append(f"{'mean':<24} {report.precision:>5.2f} {report.recall:>5.2f}  {cells}")
     if report.extra_operators:
         rows.append("not in the true domain (not scored): " + ", ".join(report.extra_operators))
+    return "\n".join(row.rstrip() for row in rows)
+
+
+def _numeric(report: EvaluationReport) -> bool:
+    """Return whether either domain has numeric preconditions or effects."""
+    return any(s.tp + s.fp + s.fn for op in report.operators for s in op.numeric)
+
+
+def _pr(precision: float, recall: float) -> str:
+    return f"{precision:>6.2f}/{recall:<5.2f}"
+
+
+def _solving_table(report: SolvingReport) -> str:
+    counts = report.counts()
+    rows = [f"{'problem':<28} {'status':<10} {'s':>6}  message"]
+    for r in report.results:
+        line = f"{Path(r.problem).name:<28} {r.status:<10} {r.seconds:>6.1f}  {r.message}"
+        rows.append(line.rstrip())
+    summary = ", ".join(f"{n} {s}" for s, n in counts.items())
+    rows.append(f"solving ratio {report.valid}/{report.problems} with {report.engine} ({summary})")
     return "\n".join(rows)
+
+
+if __name__ == "__main__":
+    main()

@@ -3,18 +3,14 @@
 from __future__ import annotations
 
 import functools
-import json
-import sys
 from pathlib import Path
 
 import pddl
 import pytest
-from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from pddl.logic.base import And
 
-from cdi_plan.cli.evaluate import main
 from cdi_plan.evaluate import CATEGORIES, EvaluationReport, Score, evaluate, evaluate_files
 from cdi_plan.exceptions import InputError
 from cdi_plan.io.pddl_read import parse_pddl_domain, read_pddl_domain
@@ -343,44 +339,3 @@ def test_dropping_literals_keeps_precision_and_lowers_recall_exactly(
     report = evaluate(learned, _true_bw())
     assert report.precision == 1.0
     assert report.recall == pytest.approx(sum(recalls) / len(recalls))
-
-
-# ---- CLI
-
-
-def test_cli_table_and_json() -> None:
-    runner = CliRunner()
-    res = runner.invoke(main, [str(LEARNED), str(BW), "-v"])
-    assert res.exit_code == 0, res.output
-    lines = res.stdout.splitlines()
-    assert lines[-2].split()[:3] == ["mean", "0.90", "0.68"]
-    assert "unstack (missing)" in res.stdout and "noop" in lines[-1]
-    assert "    - del (handempty)" in lines
-    res = runner.invoke(main, [str(LEARNED), str(BW), "--json"])
-    data = json.loads(res.stdout)
-    assert data == json.loads(json.dumps(evaluate_files(LEARNED, BW).to_json()))
-    assert data["categories"]["neg_pre"]["precision"] == 0.75
-
-
-@pytest.mark.parametrize(
-    ("text", "pattern"),
-    [
-        (None, r"^\S+nope\.pddl: cannot read the file: No such file or directory$"),
-        ("(define (domain d) (:action a :parameters (?x) (:effect", r"^\S+bad\.pddl:1:\d+: "),
-        ("", r"^\S+bad\.pddl(:1:1)?: unexpected end of file"),
-    ],
-)
-def test_cli_bad_input_exits_2_with_one_line(
-    tmp_path: Path, text: str | None, pattern: str
-) -> None:
-    import re
-
-    path = tmp_path / ("nope.pddl" if text is None else "bad.pddl")
-    if text is not None:
-        path.write_text(text)
-    limit = getattr(sys, "tracebacklimit", None)
-    res = CliRunner().invoke(main, [str(path), str(BW)])
-    assert res.exit_code == 2
-    assert res.stdout == "" and len(res.stderr.splitlines()) == 1, res.stderr
-    assert re.match(pattern, res.stderr.strip()), res.stderr
-    assert getattr(sys, "tracebacklimit", None) == limit

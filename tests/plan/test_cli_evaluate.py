@@ -1,21 +1,26 @@
-"""cdi-eval-ops: syntactic scores (classical + numeric) and the solving ratio, table and JSON."""
+"""cdi-eval: syntactic scores (classical + numeric), with --problems the solving ratio too."""
 
 from __future__ import annotations
 
 import json
 import re
 import shutil
+import sys
 from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
 
-from cdi_plan.cli import eval_ops
-from cdi_plan.cli.eval_ops import STATUSES, main, problem_files, solving_counts
+from cdi_plan.cli import evaluate as cli
+from cdi_plan.cli.evaluate import main, problem_files
 from cdi_plan.evaluate import evaluate_files
 from cdi_plan.exceptions import InputError
 
-FIX = Path(__file__).parents[1] / "fixtures" / "eval_ops"
+FIXTURES = Path(__file__).parents[1] / "fixtures"
+FIX = FIXTURES / "evaluate" / "counters"
+BW = FIXTURES / "domains" / "blocksworld" / "domain.pddl"
+BW_LEARNED = FIXTURES / "evaluate" / "blocksworld-learned.pddl"
+STATUSES = ("valid", "invalid", "unsolvable", "timeout", "error")
 TRUE = FIX / "true.pddl"
 PROBLEMS = FIX / "problems"
 
@@ -52,7 +57,7 @@ def fake_solver(monkeypatch: pytest.MonkeyPatch) -> list[tuple[str, ...]]:
         calls.append((learned, true, *(p.name for p in problems), planner, str(timeout)))
         return _fake_report(list(STATUSES))
 
-    monkeypatch.setattr(eval_ops, "_solve", solve)
+    monkeypatch.setattr(cli, "_solve", solve)
     return calls
 
 
@@ -93,7 +98,7 @@ def test_json_holds_both_parts(fake_solver: list[tuple[str, ...]]) -> None:
 def test_counts() -> None:
     pytest.importorskip("unified_planning")
     report = _fake_report(["valid", "valid", "timeout", "error"])
-    assert solving_counts(report) == {  # type: ignore[arg-type]
+    assert report.counts() == {  # type: ignore[attr-defined]
         "valid": 2,
         "invalid": 0,
         "unsolvable": 0,
@@ -104,9 +109,10 @@ def test_counts() -> None:
 
 def test_problem_files_skip_domains(tmp_path: Path) -> None:
     assert [p.name for p in problem_files(str(PROBLEMS))] == ["p1.pddl", "p2.pddl"]
+    assert problem_files(str(PROBLEMS / "p2.pddl")) == [PROBLEMS / "p2.pddl"]
     with pytest.raises(InputError, match="no problem files"):
         problem_files(str(tmp_path))
-    with pytest.raises(InputError, match="no such folder"):
+    with pytest.raises(InputError, match="no such file or folder"):
         problem_files(str(tmp_path / "nope"))
 
 
@@ -132,16 +138,38 @@ def _bad_cases(tmp_path: Path) -> list[tuple[list[str], str]]:
 
 def test_bad_input_exits_2_with_one_line(tmp_path: Path) -> None:
     pytest.importorskip("unified_planning")
-    for args, pattern in _bad_cases(tmp_path):
+    limit = getattr(sys, "tracebacklimit", None)
+    empty = tmp_path / "empty.pddl"
+    empty.write_text("")
+    cases = [*_bad_cases(tmp_path), ([str(empty), str(TRUE)], r"^\S+empty\.pddl(:1:1)?: unexp")]
+    for args, pattern in cases:
         res = _invoke(*args)
         assert res.exit_code == 2, (args, res.output)
         assert res.stdout == "" and len(res.stderr.splitlines()) == 1, res.stderr
         assert re.match(pattern, res.stderr.strip()), (pattern, res.stderr)
+    assert getattr(sys, "tracebacklimit", None) == limit  # pddl's failed parses leave it at 0
 
 
-def test_missing_option_is_a_usage_error() -> None:
-    res = _invoke(str(TRUE), str(TRUE))
-    assert res.exit_code == 2 and "--problems" in res.stderr
+def test_without_problems_only_the_syntactic_scores() -> None:
+    res = _invoke(str(BW_LEARNED), str(BW), "-v")
+    assert res.exit_code == 0, res.output
+    lines = res.stdout.splitlines()
+    assert "num-pre P/R" not in lines[0]  # a classical domain: the four classical columns
+    assert lines[-2].split()[:3] == ["mean", "0.90", "0.68"]
+    assert "unstack (missing)" in res.stdout and "noop" in lines[-1]
+    assert "    - del (handempty)" in lines
+    data = json.loads(_invoke(str(BW_LEARNED), str(BW), "--json").stdout)
+    assert data == {"syntactic": json.loads(json.dumps(evaluate_files(BW_LEARNED, BW).to_json()))}
+    assert data["syntactic"]["categories"]["neg_pre"]["precision"] == 0.75
+
+
+def test_every_problem_in_error_exits_1(monkeypatch: pytest.MonkeyPatch) -> None:
+    pytest.importorskip("unified_planning")
+    monkeypatch.setattr(cli, "_solve", lambda *a: _fake_report(["error", "error"]))
+    res = _invoke(str(TRUE), str(TRUE), "--problems", str(PROBLEMS))
+    assert res.exit_code == 1
+    assert res.stdout.splitlines()[-1].startswith("solving ratio 0/2")
+    assert res.stderr == "no problem could be planned: why error\n"
 
 
 # ---- real ENHSP runs
@@ -166,7 +194,7 @@ def _enhsp() -> None:
 def test_enhsp_statuses(learned: str, status: str) -> None:
     _enhsp()
     res = _invoke(str(FIX / learned), str(TRUE), "--problems", str(PROBLEMS), "--json")
-    assert res.exit_code == 0, res.output
+    assert res.exit_code == (1 if status == "error" else 0), res.output
     solving = json.loads(res.stdout)["solving"]
     assert solving["counts"][status] == 2, solving
     assert solving["solving_ratio"] == (1.0 if status == "valid" else 0.0)
