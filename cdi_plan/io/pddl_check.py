@@ -34,7 +34,14 @@ from cdi_plan.io.pddl_patches import OBJECT_ALIAS
 from cdi_plan.model import Atom, is_variable
 from cdi_plan.problem import Problem
 
-__all__ = ["Vocabulary", "check_pddl_domain", "check_pddl_problem", "check_problem", "is_subtype"]
+__all__ = [
+    "Vocabulary",
+    "check_pddl_domain",
+    "check_pddl_problem",
+    "check_problem",
+    "is_subtype",
+    "locate",
+]
 
 _ANY = ""
 """The argument type of an ``either`` declaration: any object fits."""
@@ -128,7 +135,7 @@ class _Checker:
         self.path = path
 
     def fail(self, message: str, token: str, section: str | None = None) -> InputError:
-        line, column = _locate(self.text, token, section)
+        line, column = locate(self.text, token, section)
         return InputError(message, self.path, line, column)
 
     def check_type(self, typ: str, where: str, section: str | None = None) -> None:
@@ -282,7 +289,7 @@ def _naming_domain(checker: _Checker, name: str) -> Iterator[None]:
             raise
         line, column = (e.line, e.column) if e.line is not None else (None, None)
         if line is None:
-            line, column = _locate(checker.text, name, ":domain")
+            line, column = locate(checker.text, name, ":domain")
         raise InputError(
             f"the problem is for domain {name!r}, not {checker.voc.name!r}, and does not fit "
             f"it: {e.message}",
@@ -335,7 +342,7 @@ def _init_uses(init: Iterable[object]) -> Iterator[_Use]:
         yield from _uses(item, none)
 
 
-def _locate(text: str, token: str, section: str | None = None) -> tuple[int | None, int | None]:
+def locate(text: str, token: str, section: str | None = None) -> tuple[int | None, int | None]:
     """Return the 1-based line and column of ``token`` (after ``section`` if found)."""
     if not text:
         return None, None

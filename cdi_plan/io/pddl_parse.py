@@ -83,8 +83,8 @@ def _check_requirements(text: str, path: str) -> None:
             line = clean.count("\n", 0, at) + 1
             column = at - (clean.rfind("\n", 0, at) + 1) + 1
             raise InputError(
-                f"requirement {m.group(0)!r} is not supported (cdi reads "
-                f"{' '.join(SUPPORTED_REQUIREMENTS)}; temporal PDDL is not among them)",
+                f"requirement {m.group(0)!r} is not supported (cdi reads STRIPS, typing, ADL, "
+                "derived predicates, numeric fluents and action costs; not temporal PDDL)",
                 path,
                 line,
                 column,
@@ -96,18 +96,33 @@ def _parse(kind: str, patched: Patched, original: str, path: str) -> Any:
     from pddl.exceptions import PDDLError
 
     try:
-        with restored_tracebacklimit(), _dropping_parser_on_error(kind):
+        with restored_tracebacklimit():
             return _parser(kind)(patched.text)
     except lark.exceptions.UnexpectedInput as e:
         line = e.line if isinstance(e.line, int) and e.line > 0 else None
         col = e.column if isinstance(e.column, int) and e.column > 0 else None
         raise InputError(_syntax_message(e, patched.text), path, line, col) from None
     except lark.exceptions.VisitError as e:
-        raise InputError(f"invalid PDDL {kind}: {_one_line(e.orig_exc)}", path) from None
+        raise _located(f"invalid PDDL {kind}: {_one_line(e.orig_exc)}", original, path) from None
     except RecursionError:
         raise InputError(f"the {kind} is nested too deeply to read", path) from None
-    except (PDDLError, TypeError, ValueError, AttributeError, KeyError, IndexError) as e:
-        raise InputError(f"invalid PDDL {kind}: {_one_line(e)}", path) from None
+    except (lark.exceptions.LarkError, PDDLError, TypeError, ValueError, AttributeError) as e:
+        raise _located(f"invalid PDDL {kind}: {_one_line(e)}", original, path) from None
+    except (KeyError, IndexError) as e:
+        raise InputError(f"invalid PDDL {kind}: {type(e).__name__} {e}", path) from None
+
+
+def _located(message: str, text: str, path: str) -> InputError:
+    """Return an error at the first use of the name the message quotes (``Constant 'foo'``)."""
+    from cdi_plan.io.pddl_check import locate
+
+    quoted = re.search(r"'([^'\s()]+)'", message)
+    if quoted is None:
+        return InputError(message, path)
+    line, column = locate(blank_comments(text), quoted.group(1), "(:action")
+    if line is None:
+        line, column = locate(blank_comments(text), quoted.group(1))
+    return InputError(message, path, line, column)
 
 
 def _one_line(e: BaseException) -> str:
@@ -133,13 +148,17 @@ def _syntax_message(e: Exception, text: str) -> str:
 
 
 def _parser(kind: str) -> Any:
-    """Return the cached ``pddl`` parser of ``kind`` (building one compiles the lark grammar).
+    """Return the cached ``pddl`` parser of ``kind``, its state reset (not thread-safe).
 
-    A parser is reused after a successful parse only; it is not thread-safe.
+    Building one compiles (or loads) the lark grammar: tens of milliseconds. ``pddl``'s
+    transformer keeps the symbols of the last file it read (a domain's constants, predicates),
+    so they are cleared before each parse: a file is never read with another file's names.
     """
     parser = _PARSERS.get(kind)
     if parser is None:
         parser = _PARSERS[kind] = _new_parser(kind)
+    transformer = parser._transformer
+    type(transformer).__init__(transformer)
     return parser
 
 
@@ -199,13 +218,3 @@ def restored_tracebacklimit() -> Iterator[None]:
             sys.tracebacklimit = old
         elif hasattr(sys, "tracebacklimit"):
             del sys.tracebacklimit
-
-
-@contextmanager
-def _dropping_parser_on_error(kind: str) -> Iterator[None]:
-    """Forget the cached parser after a failed parse: its transformer keeps partial state."""
-    try:
-        yield
-    except BaseException:
-        _PARSERS.pop(kind, None)
-        raise

@@ -1,16 +1,20 @@
 """The transitions JSONL format (see ``docs/transitions.md``): reading and writing.
 
 One JSON object per line with ``state`` and ``next_state`` (required) and ``action``,
-``objects``, ``cost``, ``episode``, ``success`` (optional). Errors name the file and line.
+``objects``, ``cost``, ``episode``, ``success`` (optional). Errors name the file and line: no
+input, however malformed (bad JSON, a key given twice, numbers beyond a double's range, nesting
+deeper than Python's stack, bytes that are not UTF-8), raises anything but
+:class:`~cdi_plan.exceptions.InputError`. A byte-order mark before the first line is skipped.
 """
 
 from __future__ import annotations
 
 import json
+import sys
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import IO, Any
+from typing import IO, Any, TypeVar
 
 from cdi_plan.exceptions import InputError
 from cdi_plan.model import EMPTY_FLUENTS, Atom, FluentMap, Number, State, Transition, parse_atom
@@ -18,8 +22,12 @@ from cdi_plan.model import PARSED_ATOMS as _ATOMS
 
 __all__ = ["Record", "iter_records", "number_text", "state_to_json", "transition_to_json"]
 
+T = TypeVar("T", int, Fraction)
+
 KEYS = ("state", "next_state", "action", "objects", "cost", "episode", "success")
 _STATE_CACHE_LIMIT = 20_000
+_LARGEST = Fraction(sys.float_info.max)
+_MAX_DIGITS = 400
 
 
 @dataclass(frozen=True, slots=True)
@@ -40,18 +48,59 @@ def _reject_constant(name: str) -> Any:
     raise InputError(f"{name} is not a number cdi accepts: use finite numbers")
 
 
+def _float(text: str) -> Fraction:
+    """Read a JSON number with a fraction or exponent exactly (``0.1`` is ``1/10``)."""
+    mantissa, _, exponent = text.lower().partition("e")
+    if len(mantissa) > _MAX_DIGITS or (exponent and abs(int(exponent)) > _MAX_DIGITS):
+        raise InputError(f"{_short(text)} is out of range: cdi accepts numbers up to 1.8e308")
+    return _bounded(Fraction(text), text)
+
+
+def _int(text: str) -> int:
+    if len(text) > _MAX_DIGITS:
+        raise InputError(f"{_short(text)} is out of range: cdi accepts numbers up to 1.8e308")
+    return _bounded(int(text), text)
+
+
+def _bounded(value: T, text: str) -> T:
+    if abs(value) > _LARGEST:
+        raise InputError(f"{_short(text)} is out of range: cdi accepts numbers up to 1.8e308")
+    return value
+
+
+def _short(text: str) -> str:
+    return text if len(text) <= 24 else f"{text[:12]}...{text[-6:]}"
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """Build a JSON object, refusing a key given twice (JSON would keep the last silently)."""
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise InputError(f"the key {key!r} appears twice in one object")
+        out[key] = value
+    return out
+
+
 class _Parser:
     """Parse lines, interning states so that equal states share one object."""
 
     def __init__(self) -> None:
         self._states: dict[tuple[frozenset[Atom], FluentMap], State] = {}
-        self._decoder = json.JSONDecoder(parse_float=Fraction, parse_constant=_reject_constant)
+        self._decoder = json.JSONDecoder(
+            parse_float=_float,
+            parse_int=_int,
+            parse_constant=_reject_constant,
+            object_pairs_hook=_unique_keys,
+        )
 
     def line(self, text: str) -> tuple[Transition, Mapping[str, str]]:
         try:
             data = self._decoder.decode(text.rstrip())
         except json.JSONDecodeError as e:
             raise InputError(f"not valid JSON: {e.msg}", column=e.colno) from None
+        except RecursionError:
+            raise InputError("not valid JSON: nested too deeply to read") from None
         if not isinstance(data, dict):
             raise InputError("each line must be a JSON object with 'state' and 'next_state'")
         unknown = sorted(set(data) - set(KEYS))
@@ -96,7 +145,7 @@ class _Parser:
                 else:
                     raise InputError(
                         f"{key!r}: the value of {text!r} must be true, false or a number, "
-                        f"not {json.dumps(v)}"
+                        f"not {_shown(v)}"
                     )
         else:
             raise InputError(f"{key!r} must be an object mapping atoms to values, or a list")
@@ -149,7 +198,7 @@ def _cost(value: object) -> Number | None:
     if value is None:
         return None
     if isinstance(value, bool) or not isinstance(value, int | Fraction) or value <= 0:
-        raise InputError(f"'cost' must be a number > 0, not {json.dumps(_plain(value))}")
+        raise InputError(f"'cost' must be a number > 0, not {_shown(value)}")
     return value
 
 
@@ -177,17 +226,35 @@ def _objects(value: object) -> Mapping[str, str]:
     return value
 
 
-def _plain(value: object) -> object:
-    return float(value) if isinstance(value, Fraction) else value
+def _shown(value: object) -> str:
+    """Return a short JSON text of a value read from a line (its exact numbers as decimals)."""
+    text = json.dumps(value, default=lambda x: float(x) if isinstance(x, Fraction) else str(x))
+    return text if len(text) <= 40 else text[:30] + "..." + text[-6:]
 
 
-def iter_records(stream: IO[str] | Iterable[str], path: str = "<input>") -> Iterator[Record]:
+def iter_records(
+    stream: IO[str] | IO[bytes] | Iterable[str] | Iterable[bytes], path: str = "<input>"
+) -> Iterator[Record]:
     """Yield the records of a transitions JSONL stream; blank lines are skipped.
 
+    :param stream: text lines, or UTF-8 encoded lines (a binary file: then a byte that is not
+        UTF-8 is reported on its own line).
     :raises InputError: a line is malformed (the error names ``path`` and the line).
     """
     parser = _Parser()
-    for number, text in enumerate(stream, 1):
+    lines: Iterator[str | bytes] = iter(stream)
+    number = 0
+    while True:
+        try:
+            raw = next(lines)
+        except StopIteration:
+            return
+        except UnicodeDecodeError as e:
+            raise InputError(f"not UTF-8 text ({e.reason})", path, number + 1) from None
+        number += 1
+        text = _decoded(raw, path, number)
+        if number == 1:
+            text = text.removeprefix("\ufeff")
         if not text.strip():
             continue
         try:
@@ -195,6 +262,16 @@ def iter_records(stream: IO[str] | Iterable[str], path: str = "<input>") -> Iter
         except InputError as e:
             raise e.located(path, number) from None
         yield Record(number, transition, objects)
+
+
+def _decoded(raw: str | bytes, path: str, number: int) -> str:
+    if isinstance(raw, str):
+        return raw
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        reason = f"{e.reason} at byte {e.start + 1} of the line"
+        raise InputError(f"not UTF-8 text ({reason})", path, number) from None
 
 
 def number_text(value: Number) -> str:

@@ -405,3 +405,13 @@ def test_non_polynomial_numeric_expressions_are_named() -> None:
         parse_domain_text(text, "n.pddl")
     with pytest.raises(InputError, match="numeric disequality"):
         parse_domain_text(NUMERIC.replace("(not (< (trips) 0))", "(not (= (trips) 0))"))
+
+
+def test_a_file_is_never_read_with_the_names_of_the_file_read_before() -> None:
+    # pddl's transformer kept the last domain's constants: 'foo' was found in the second file
+    first = """(define (domain a) (:requirements :strips) (:constants foo) (:predicates (p ?x))
+      (:action x :parameters () :precondition (p foo) :effect (not (p foo))))"""
+    second = first.replace("(:constants foo) ", "").replace("(domain a)", "(domain b)")
+    parse_domain_text(first)
+    with pytest.raises(InputError, match=r"^b\.pddl:2:\d+: invalid PDDL domain: Constant 'foo'"):
+        parse_domain_text(second, "b.pddl")
