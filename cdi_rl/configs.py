@@ -230,7 +230,7 @@ class CDIConfig:
     slots: int = 10
     """Width of the machine one-hot: the longest imagined plan used has ``slots - 2`` steps."""
     hypotheses: bool = True
-    """Offer the failed operator's imagined repairs (``cdi_plan.hypotheses``)."""
+    """Offer the failed operator's imagined repairs (``cdi_plan.imagine.hypotheses``)."""
     delegate_repairs: bool = True
     """Once a repair is confirmed, learn only to reach its preconditions: ``o_f``'s executor
     runs the rest (``o_discovery`` prepares the repaired operator, both join the domain)."""

@@ -6,10 +6,10 @@ established), :func:`discover`
 
 1. initialises a SAC policy (``[sac]``, through :func:`~cdi_rl.learning.agent.make_agent`), an
    ICM (``[icm]``) and the imaginary domain
-   ``sigma_im`` (:class:`~cdi_plan.imaginary.ImaginaryDomain`) from the known domain, with the
+   ``sigma_im`` (:class:`~cdi_plan.imagine.domain.ImaginaryDomain`) from the known domain, with the
    prior experience ``T_k`` (the base plan run in the base world) and ``o_f`` constrained: its
    grounding is ruled out and, with ``[cdi] hypotheses``, offered back under each imagined
-   repair (``o_f`` plus one literal false in ``s_f``, see :mod:`cdi_plan.hypotheses`);
+   repair (``o_f`` plus one literal false in ``s_f``, see :mod:`cdi_plan.imagine.hypotheses`);
 2. runs episodes that all start in ``s_f`` (``I``; the world's snapshot) and end on ``β``, the
    horizon, or a dead machine state. On the re-planning schedule ``f_p`` (and when ``sigma_im``
    changed while no plan was found) it plans from ``s_f`` to ``β`` in ``sigma_im`` with ENHSP,

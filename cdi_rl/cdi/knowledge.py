@@ -19,7 +19,8 @@ from pathlib import Path
 
 from cdi_plan.domain import Domain, Operator
 from cdi_plan.exceptions import InputError
-from cdi_plan.io.pddl_files import read_domain, write_domain
+from cdi_plan.io.pddl_read import read_domain
+from cdi_plan.io.pddl_write import write_domain
 from cdi_plan.learn import constrain
 from cdi_plan.model import Atom, parse_atom
 from cdi_plan.problem import Goal

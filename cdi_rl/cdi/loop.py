@@ -14,10 +14,10 @@ from dataclasses import replace
 from fractions import Fraction
 from itertools import pairwise
 
-from cdi_plan.costs import CostRule, CostRuleConfig, ReplanSchedule
 from cdi_plan.domain import Domain, Operator
-from cdi_plan.hypotheses import literal_name
-from cdi_plan.imaginary import ImaginaryConfig, ImaginaryDomain
+from cdi_plan.imagine.costs import CostRule, CostRuleConfig, ReplanSchedule
+from cdi_plan.imagine.domain import ImaginaryConfig, ImaginaryDomain
+from cdi_plan.imagine.hypotheses import literal_name
 from cdi_plan.model import Atom, State, Transition
 from cdi_plan.planning.protocol import PlanFunction
 from cdi_plan.planning.result import PlanStatus

@@ -1,7 +1,7 @@
 """Repair tests: run ``o_f``'s own executor where an imagined repair of it holds.
 
 An imagined repair of the failed operator ``o_f`` is ``o_f`` plus one literal that was false in
-``s_f`` (:mod:`cdi_plan.hypotheses`). When an episode first reaches a state where a repair's
+``s_f`` (:mod:`cdi_plan.imagine.hypotheses`). When an episode first reaches a state where a repair's
 preconditions hold, the world is snapshotted there; at the episode's end :class:`RepairTests`
 runs ``o_f``'s executor from that snapshot on a copy of the world: a success confirms the repair,
 a failure refutes it. The test steps count towards the budget.
@@ -15,7 +15,7 @@ import gymnasium as gym
 import numpy as np
 
 from cdi_plan.domain import Operator
-from cdi_plan.imaginary import ImaginaryDomain
+from cdi_plan.imagine.domain import ImaginaryDomain
 from cdi_plan.model import Atom, State, Transition
 from cdi_rl.envs.executors import Executor, SymbolicDetector, execute
 

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import IO
 
 from cdi_plan.domain import Domain
-from cdi_plan.pddl_build import domain_to_text
+from cdi_plan.io.pddl_write import domain_to_text
 from cdi_rl.cdi.knowledge import goal_to_json
 from cdi_rl.cdi.observe import LiveCurve, Observer, Observers, ProgressLine, TransitionLog
 from cdi_rl.cdi.values import Discovery, StretchIPT

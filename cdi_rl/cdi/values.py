@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from cdi_plan.domain import Operator
-from cdi_plan.imaginary import ImaginaryDomain
+from cdi_plan.imagine.domain import ImaginaryDomain
 from cdi_plan.model import Atom, State
 from cdi_plan.problem import Goal
 from cdi_rl.envs.executors import SymbolicDetector

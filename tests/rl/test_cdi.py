@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from cdi_plan.io.pddl_files import read_domain
+from cdi_plan.io.pddl_read import read_domain
 from cdi_plan.io.transitions import iter_records
 from cdi_plan.model import Atom, parse_atom
 from cdi_plan.problem import Goal
@@ -295,8 +295,8 @@ def test_a_hypothesis_attempted_too_long_gets_dearer() -> None:
 
 
 def test_repair_tests_refute_where_the_operator_still_fails_and_confirm_where_it_works() -> None:
-    from cdi_plan.hypotheses import literal_name
-    from cdi_plan.imaginary import ImaginaryDomain
+    from cdi_plan.imagine.domain import ImaginaryDomain
+    from cdi_plan.imagine.hypotheses import literal_name
     from cdi_plan.model import State, Transition
     from cdi_rl.cdi.repairs import RepairTests
     from cdi_rl.envs import make_world, run_plan
@@ -358,7 +358,7 @@ def test_repair_tests_refute_where_the_operator_still_fails_and_confirm_where_it
 def test_a_repair_runs_on_the_known_executor_after_the_operator_that_prepares_it(
     tmp_path: Path,
 ) -> None:
-    from cdi_plan.hypotheses import hypothesis_operator
+    from cdi_plan.imagine.hypotheses import hypothesis_operator
     from cdi_plan.problem import Goal
     from cdi_rl.cdi.knowledge import Knowledge
     from cdi_rl.cdi.values import StretchIPT

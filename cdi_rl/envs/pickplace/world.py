@@ -15,7 +15,7 @@ import gymnasium as gym
 import numpy as np
 
 from cdi_plan.domain import Domain
-from cdi_plan.io.pddl_files import read_domain, read_problem
+from cdi_plan.io.pddl_read import read_domain, read_problem
 from cdi_plan.model import Atom
 from cdi_plan.problem import Problem
 from cdi_rl.envs.executors import Executor
