@@ -20,9 +20,10 @@ from cdi_rl.cdi.environment import IPTEnv
 from cdi_rl.cdi.loop import Loop
 from cdi_rl.cdi.observe import EvalRow, Observer, Progress
 from cdi_rl.cdi.values import ImaginedPlan
-from cdi_rl.learning.buffer import MachineReplayBuffer
+from cdi_rl.learning.buffer import MachineReplayBuffer, PendingStep
 from cdi_rl.learning.callbacks import evaluate
 from cdi_rl.learning.rewards import SampleRewards
+from cdi_rl.rm.wrapper import machine_step
 
 __all__ = ["CDICallback"]
 
@@ -59,7 +60,7 @@ class CDICallback(BaseCallback):
         self.offset = 0
         """Env steps taken outside SAC's ``learn`` (pokes, repair tests)."""
         self.returns: list[float] = []
-        self._ret = 0.0
+        self._length = 0
         self._last_draw = 0.0
         self.stopped = False
 
@@ -80,11 +81,25 @@ class CDICallback(BaseCallback):
         spec = buf.rewards_spec
         buf.set_rewards(SampleRewards(plan.machine, spec.config, spec.gamma, plan.waypoints))
 
+    def _episode_return(self) -> float:
+        """Return the finished episode's return as SAC learns it (SB3 has not stored its end)."""
+        info = self.locals["infos"][0]
+        before = self.model._last_obs  # the observation the step started from
+        if not isinstance(before, np.ndarray):
+            raise TypeError("CDI needs a flat Box observation")
+        last = PendingStep(
+            obs=before[0],
+            action=np.asarray(self.locals["buffer_actions"][0]),
+            next_obs=np.asarray(info.get("terminal_observation", self.locals["new_obs"][0])),
+            step=machine_step(info),
+        )
+        return self.buffer.episode_return(self._length - 1, last)
+
     def _on_step(self) -> bool:
-        self._ret += float(self.locals["rewards"][0])
+        self._length += 1
         if self.locals["dones"][0]:
-            self.returns.append(self._ret)
-            self._ret = 0.0
+            self.returns.append(self._episode_return())
+            self._length = 0
             if self.loop.end_episodes(self.returns):
                 self.install(self.loop.plan)
             self.returns = []

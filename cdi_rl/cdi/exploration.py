@@ -48,15 +48,15 @@ def run_pokes(
         raise TypeError("CDI needs SAC with a MachineReplayBuffer")
     for policy in pokes(np.asarray(obs[: len(obs) - wrapper.slots])):
         obs, _ = wrapper.reset()
-        ret = 0.0
+        length = 0
         for _ in range(horizon):
             if steps + (loop.tests.total if loop.tests is not None else 0) >= budget // 2:
                 break  # the pokes and the repair tests take half at most
             action = policy(obs[: len(obs) - wrapper.slots])
             nxt, reward, terminated, truncated, info = wrapper.step(action)
             steps += 1
+            length += 1
             loop.poke_steps = steps
-            ret += float(reward)
             info = {**info, "TimeLimit.truncated": truncated and not terminated}
             done = np.array([terminated or truncated])
             buf.add(obs[None], nxt[None], action[None], np.array([reward]), done, [info])
@@ -64,7 +64,7 @@ def run_pokes(
             if terminated or truncated or policy.done:
                 break
         wrapper.reset()  # closes the episode in T_k
-        if loop.end_episodes([ret]):
+        if loop.end_episodes([buf.episode_return(length)]):
             env.install(loop.plan.machine, loop.ipt.goal)
     loop.replan()
     loop.cost_from = loop.steps + model.learning_starts

@@ -21,6 +21,7 @@ Needs torch and stable-baselines3 (the ``rl`` extra).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -37,9 +38,25 @@ except ImportError as e:  # pragma: no cover - exercised only without the extra
 
 from cdi_rl.learning.icm import Curiosity
 from cdi_rl.learning.rewards import SampleRewards
-from cdi_rl.rm.wrapper import machine_step
+from cdi_rl.rm.wrapper import MachineStep, machine_step
 
-__all__ = ["BatchStats", "MachineReplayBuffer"]
+__all__ = ["BatchStats", "MachineReplayBuffer", "PendingStep"]
+
+
+@dataclass(frozen=True, slots=True)
+class PendingStep:
+    """A step SB3 has not stored in the buffer yet (the one a callback's ``on_step`` sees).
+
+    :ivar obs: the observation before it (with the machine one-hot).
+    :ivar action: the action as the buffer stores it (scaled to ``[-1, 1]``).
+    :ivar next_obs: the observation after it (the terminal one at an episode's end).
+    :ivar step: what it did to the machine.
+    """
+
+    obs: np.ndarray
+    action: np.ndarray
+    next_obs: np.ndarray
+    step: MachineStep
 
 
 class BatchStats:
@@ -213,6 +230,66 @@ class MachineReplayBuffer(ReplayBuffer):
             self._normalize_reward(reward.astype(np.float32).reshape(-1, 1), env),
         )
         return ReplayBufferSamples(*(self.to_torch(np.asarray(d)) for d in data))
+
+    def episode_return(self, length: int, last: PendingStep | None = None) -> float:
+        """Return the return of an episode's steps, rewarded as SAC learns now.
+
+        The same reward as a sampled batch gets (the machine's, the curiosity bonus combined as
+        ``[rewards] combine`` says, the shaping), on the steps as they happened: from their own
+        machine states (no CRM relabelling), the ICM and its scale left as they are. This is
+        the episodic return of the θ cost rule: one reward definition for the learner and the
+        rule. Undiscounted.
+
+        :param length: the episode's steps stored last in the buffer (cut to what it holds).
+        :param last: the episode's final step when SB3 has not stored it yet (a callback's
+            ``on_step`` runs before SAC stores the step).
+        """
+        n = max(0, min(length, self.buffer_size if self.full else self.pos))
+        rows = (self.pos - n + np.arange(n)) % self.buffer_size
+        obs = self.observations[rows, 0, :]
+        next_obs = self.next_observations[rows, 0, :]
+        actions = self.actions[rows, 0, :]
+        states = self.machine_states[rows, 0]
+        masks = self.label_masks[rows, 0]
+        ids = self.state_ids[rows, 0]
+        if self._states:
+            masks = np.where(ids >= 0, self._masks()[np.maximum(ids, 0)], masks)
+        if last is not None:
+            obs = np.vstack([obs, last.obs.reshape(1, -1)])
+            next_obs = np.vstack([next_obs, last.next_obs.reshape(1, -1)])
+            actions = np.vstack([actions, last.action.reshape(1, -1)])
+            states = np.append(states, last.step.before)
+            labels = self.rewards_spec.rm.labels
+            masks = np.append(masks, labels.mask(last.step.state))
+        if len(states) == 0:
+            return 0.0
+        return float(np.sum(self._rewards(obs.copy(), actions, next_obs.copy(), states, masks)))
+
+    def _rewards(
+        self,
+        obs: np.ndarray,
+        actions: np.ndarray,
+        next_obs: np.ndarray,
+        states: np.ndarray,
+        masks: np.ndarray,
+    ) -> np.ndarray:
+        """Return the learner's reward of steps from machine states ``states`` (no updates)."""
+        spec = self.rewards_spec
+        next_states, machine = spec.step(states.astype(np.int64), masks.astype(np.int64))
+        self._write_one_hot(obs, states)
+        self._write_one_hot(next_obs, next_states)
+        intrinsic = None
+        if self.curiosity is not None:
+            dev = self.curiosity.device
+            bonus = self.curiosity.bonus(
+                torch.as_tensor(obs[:, : self.feature_dim], device=dev),
+                torch.as_tensor(actions, device=dev),
+                torch.as_tensor(next_obs[:, : self.feature_dim], device=dev),
+                update_scale=False,
+            )
+            intrinsic = np.asarray(bonus.cpu().numpy(), dtype=np.float64)
+        reward = spec.combine(machine, intrinsic, spec.progress(states, next_states))
+        return np.asarray(reward + spec.shaping(obs, states, next_obs, next_states))
 
     def set_rewards(self, rewards: SampleRewards) -> None:
         """Replace the machine (and its reward computation) for the samples from now on."""

@@ -14,7 +14,7 @@ from gymnasium import spaces
 
 from cdi_plan.model import Atom, State
 from cdi_rl.configs import ICMConfig, RewardsConfig
-from cdi_rl.learning.buffer import MachineReplayBuffer
+from cdi_rl.learning.buffer import MachineReplayBuffer, PendingStep
 from cdi_rl.learning.icm import Curiosity
 from cdi_rl.learning.rewards import DenseWaypoints, SampleRewards
 from cdi_rl.rm.machine import RewardConfig, RewardMachine
@@ -297,3 +297,31 @@ def test_icm_update_every_k_batches_still_pays_the_bonus_on_each() -> None:
     rewards = [sample_all(buf)[2][0, 0] for _ in range(7)]
     assert cur.updates == 3  # batches 1, 4 and 7
     assert all(r > 0 for r in rewards) and cur.scale.count == 7
+
+
+def test_the_episode_return_is_the_reward_the_learner_gets_on_the_episode() -> None:
+    torch.manual_seed(0)
+    icm = ICMConfig(feature_dim=4, encoder_hidden=(8,), model_hidden=(8,), normalise=False, clip=0)
+    cur = Curiosity(F, 2, icm)
+    cfg = replace(EXTRINSIC, combine="paper", curiosity=True, intrinsic_weight=0.5)
+    buf = make_buffer(cfg, cur)
+    put(buf, 0, bits(R), (0.1, 0.2, 0.3), (0.2, 0.2, 0.3))  # an earlier episode's step
+    put(buf, 0, bits(R), (0.1, 0.2, 0.3), (0.2, 0.2, 0.3))  # the episode: no progress,
+    put(buf, 0, bits(R, P), (0.2, 0.2, 0.3), (0.3, 0.1, 0.3))  # checkpoint 1
+    updates = cur.updates
+    episode, everything = buf.episode_return(2), buf.episode_return(99)  # 99: cut to 3
+    assert cur.updates == updates  # the returns leave the ICM as it is
+    _, _, rew, _ = sample_all(buf)  # CRM is off: sampled from the stored machine states
+    assert episode == pytest.approx(float(rew[1:, 0].sum()), rel=1e-5)
+    assert everything == pytest.approx(float(rew[:, 0].sum()), rel=1e-5)
+    # the episode's last step, not stored yet (what a callback's on_step sees)
+    obs = np.concatenate([[0.3, 0.1, 0.3], RM.one_hot(1)]).astype(np.float32)
+    nxt = np.concatenate([[0.3, 0.1, 0.4], RM.one_hot(ACCEPT)]).astype(np.float32)
+    mask = int(RM.masks(bits(R, P, Q)[None, :])[0])
+    done = MachineStep(
+        before=1, after=ACCEPT, mask=mask, reward=2.0, accepting=True, env_reward=0.0,
+        state=State(frozenset({R, P, Q})), version=0, relabel=False, machine=RM,
+    )  # fmt: skip
+    last = PendingStep(obs=obs, action=np.array([0.5, -0.5]), next_obs=nxt, step=done)
+    assert buf.episode_return(2, last) == pytest.approx(buf.episode_return(2) + 2.0, rel=1e-5)
+    assert make_buffer(EXTRINSIC).episode_return(5) == 0.0
