@@ -1,9 +1,11 @@
-"""Worlds for open-world adaptation: the built-in tabletop pick-and-place world and its novelties.
+"""Worlds for open-world adaptation: the tabletop pick-and-place world, the rooms world, novelties.
 
 Numpy and Gymnasium only. The pieces: :class:`TabletopEnv` (the world), :mod:`.novelties`
 (named world changes and their registry), :class:`Detector` (observation -> symbolic state),
 :mod:`.executors` (``<I, pi, beta>`` for the base operators), :mod:`.oracles` (plans that solve
 each novelty) and :class:`TransitionRecorder` (symbolic transitions as JSON lines).
+:mod:`.rooms` is a second world (a robot carrying a parcel through doorways) behind the
+:class:`~cdi_rl.envs.world.World` protocol.
 """
 
 from cdi_rl.envs.controllers import ControllerConfig, Controllers
@@ -34,6 +36,7 @@ from cdi_rl.envs.oracles import base_plan, oracle_plan, register_oracle
 from cdi_rl.envs.recording import TransitionRecorder
 from cdi_rl.envs.registry import GYM_ID, make_tabletop, make_world, register_world, world_names
 from cdi_rl.envs.robosuite_world import ROBOSUITE_GYM_ID, make_robosuite  # no robosuite import
+from cdi_rl.envs.rooms import ROOMS_GYM_ID, RoomsWorld, make_rooms  # registers world "rooms"
 from cdi_rl.envs.tabletop import TabletopEnv, WorldSnapshot
 
 __all__ = [
@@ -42,6 +45,7 @@ __all__ = [
     "GYM_ID",
     "OBS_DIM",
     "ROBOSUITE_GYM_ID",
+    "ROOMS_GYM_ID",
     "Condition",
     "ControllerConfig",
     "Controllers",
@@ -57,6 +61,7 @@ __all__ = [
     "Novelty",
     "Obstacle",
     "PlanResult",
+    "RoomsWorld",
     "TabletopEnv",
     "TransitionRecorder",
     "WorldConfig",
@@ -68,6 +73,7 @@ __all__ = [
     "field_slice",
     "get_novelty",
     "make_robosuite",
+    "make_rooms",
     "make_tabletop",
     "make_world",
     "novelty_names",
