@@ -5,7 +5,7 @@
 - ``explore``: how often uniformly random actions from the failure state ``s_f`` make the
   novelty's trick literal true within a horizon (how hard the repair is to stumble on);
 - ``speed``: environment steps per second with random actions, raw and time-limited, and
-  detector calls per second.
+  detector calls per second, beside the tabletop world's raw steps per second (the baseline).
 
 Exit status: 0, or 2 on bad input.
 """
@@ -29,6 +29,7 @@ from cdi_rl.envs.rooms.executors import BASE_PLAN, run_rooms_plan
 from cdi_rl.envs.rooms.novelties import NOVELTIES
 from cdi_rl.envs.rooms.observation import field_slice
 from cdi_rl.envs.rooms.world import RoomsWorld, make_rooms
+from cdi_rl.envs.tabletop import TabletopEnv
 
 NOVELTY_NAMES = tuple(n.name for n in NOVELTIES)
 
@@ -177,7 +178,13 @@ def speed(steps: int, rounds: int) -> None:
     """Measure steps per second with random actions (raw env, make_rooms), detector calls."""
     click.echo("| world | raw env steps/s | `make_rooms` (TimeLimit) steps/s | detector calls/s |")
     click.echo("|---|---:|---:|---:|")
-    actions = np.random.default_rng(0).uniform(-1, 1, (steps, 3)).astype(np.float32)
+    rng = np.random.default_rng(0)
+    tabletop = TabletopEnv()  # the baseline, measured in the same run: speeds vary by machine
+    base = _median_rate(
+        _stepper(tabletop, rng.uniform(-1, 1, (steps, 4)).astype(np.float32)), rounds
+    )
+    click.echo(f"| tabletop `base` (baseline) | {base:,.0f} | - | - |")
+    actions = rng.uniform(-1, 1, (steps, 3)).astype(np.float32)
     for novelty in ("base", *NOVELTY_NAMES):
         world = RoomsWorld(novelty)
         raw = _median_rate(_stepper(world.make_env(), actions), rounds)
