@@ -10,7 +10,9 @@ Numpy and Gymnasium only. The pieces:
 - :mod:`.pickplace`: the pick-and-place task shared by the two built-in simulators
   (observation layout, detector, base operators, controllers, novelties, oracles);
 - :mod:`.tabletop` (the fast numpy world) and :mod:`.robosuite` (robosuite's PickPlaceCan;
-  robosuite is imported only when one is made).
+  robosuite is imported only when one is made);
+- :mod:`.rooms`: a second task, a disc robot carrying a parcel through doorways, with its own
+  domain, executors and novelties.
 """
 
 from cdi_rl.envs.executors import (
@@ -50,6 +52,7 @@ from cdi_rl.envs.pickplace.world import PickPlaceWorld
 from cdi_rl.envs.recording import TransitionRecorder
 from cdi_rl.envs.registry import load_world, make_world, register_world, world_names
 from cdi_rl.envs.robosuite import ROBOSUITE_GYM_ID, make_robosuite
+from cdi_rl.envs.rooms import ROOMS_GYM_ID, RoomsWorld, make_rooms
 from cdi_rl.envs.tabletop import GYM_ID, TabletopEnv, WorldSnapshot, make_tabletop
 from cdi_rl.envs.world import Frame, Poke, World
 
@@ -60,6 +63,7 @@ __all__ = [
     "OBJECT_TYPES",
     "OBS_DIM",
     "ROBOSUITE_GYM_ID",
+    "ROOMS_GYM_ID",
     "TASK_GOAL",
     "ControllerConfig",
     "Controllers",
@@ -78,6 +82,7 @@ __all__ = [
     "PickPlaceWorld",
     "PlanRun",
     "Poke",
+    "RoomsWorld",
     "SnapshotEnv",
     "TabletopEnv",
     "TransitionRecorder",
@@ -92,6 +97,7 @@ __all__ = [
     "get_novelty",
     "load_world",
     "make_robosuite",
+    "make_rooms",
     "make_tabletop",
     "make_world",
     "novelty_names",

@@ -21,6 +21,7 @@ from cdi_plan.problem import Goal
 __all__ = [
     "ExecutionResult",
     "Executor",
+    "GroundOperator",
     "LabelRecorder",
     "PlanRun",
     "Policy",
@@ -65,6 +66,41 @@ class LabelRecorder(Protocol):
 
 Status = Literal["success", "not_applicable", "timeout", "episode_end"]
 """How an execution ended: β reached, I false at the start, budget spent, episode over first."""
+
+
+@dataclass(frozen=True, slots=True)
+class GroundOperator:
+    """A grounded STRIPS operator with negative preconditions.
+
+    :ivar action: the grounded action, e.g. ``(pick gripper can pick_bin)``.
+    :ivar precondition: what must hold before.
+    :ivar add: atoms made true.
+    :ivar delete: atoms made false.
+    """
+
+    action: Atom
+    precondition: Goal
+    add: frozenset[Atom]
+    delete: frozenset[Atom]
+
+    @property
+    def name(self) -> str:
+        """Return the operator's name."""
+        return self.action.name
+
+    @property
+    def effect(self) -> Goal:
+        """Return the effects as a condition: what holds once the operator has succeeded."""
+        return Goal(self.add, self.delete - self.add)
+
+    def applicable(self, state: State) -> bool:
+        """Return whether the preconditions hold in ``state``."""
+        return self.precondition(state)
+
+    def apply(self, state: State) -> State:
+        """Return the successor of ``state`` under the operator's boolean effects."""
+        return State((state.facts - self.delete) | self.add, state.fluents)
+
 
 
 @dataclass(frozen=True, slots=True)

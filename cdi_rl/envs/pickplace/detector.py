@@ -15,6 +15,7 @@ from fractions import Fraction
 import numpy as np
 
 from cdi_plan.model import Atom, FluentMap, Number, State
+from cdi_rl.envs.perception import quantise
 from cdi_rl.envs.pickplace.layout import WorldConfig
 from cdi_rl.envs.pickplace.observation import OBS_DIM, field_slice
 
@@ -34,23 +35,6 @@ class DetectorConfig:
     eps: float = 1e-4
     """Slack (m) against float32 rounding: bin tests widen by it, ``near`` narrows by it (so
     that ``near`` implies the world would grasp)."""
-
-
-def quantise(value: float, grid: Fraction | None) -> Number:
-    """Return ``value`` as an exact number: the nearest multiple of ``grid``, or exactly.
-
-    Ties round to the even multiple (as :func:`round` does). A whole result is an ``int``.
-    Integer arithmetic only: several times faster than :class:`~fractions.Fraction` operators.
-    """
-    n, d = float(value).as_integer_ratio()  # exact, in lowest terms
-    if grid is None:
-        return n if d == 1 else Fraction(n, d)
-    p, q = grid.numerator, grid.denominator
-    cells, rem = divmod(n * q, d * p)  # value / grid = n q / (d p), rounded half to even
-    if 2 * rem > d * p or (2 * rem == d * p and cells % 2):
-        cells += 1
-    top = cells * p
-    return top // q if top % q == 0 else Fraction(top, q)
 
 
 _G, _CAN, _DOOR = "gripper", "can", "door"

@@ -7,46 +7,11 @@ termination test.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-from cdi_plan.model import Atom, State, parse_atom
+from cdi_plan.model import Atom, parse_atom
 from cdi_plan.problem import Goal
+from cdi_rl.envs.executors import GroundOperator
 
-__all__ = ["BASE_OPERATORS", "BASE_PLAN", "OBJECT_TYPES", "TASK_GOAL", "GroundOperator"]
-
-
-@dataclass(frozen=True, slots=True)
-class GroundOperator:
-    """A grounded STRIPS operator with negative preconditions.
-
-    :ivar action: the grounded action, e.g. ``(pick gripper can pick_bin)``.
-    :ivar precondition: what must hold before.
-    :ivar add: atoms made true.
-    :ivar delete: atoms made false.
-    """
-
-    action: Atom
-    precondition: Goal
-    add: frozenset[Atom]
-    delete: frozenset[Atom]
-
-    @property
-    def name(self) -> str:
-        """Return the operator's name."""
-        return self.action.name
-
-    @property
-    def effect(self) -> Goal:
-        """Return the effects as a condition: what holds once the operator has succeeded."""
-        return Goal(self.add, self.delete - self.add)
-
-    def applicable(self, state: State) -> bool:
-        """Return whether the preconditions hold in ``state``."""
-        return self.precondition(state)
-
-    def apply(self, state: State) -> State:
-        """Return the successor of ``state`` under the operator's boolean effects."""
-        return State((state.facts - self.delete) | self.add, state.fluents)
+__all__ = ["BASE_OPERATORS", "BASE_PLAN", "OBJECT_TYPES", "TASK_GOAL"]
 
 
 def _op(action: str, pre: str, neg: str, add: str, delete: str) -> GroundOperator:

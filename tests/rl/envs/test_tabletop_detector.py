@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from cdi_plan.model import Atom, parse_atom
 from cdi_rl.envs import Detector, DetectorConfig, TabletopEnv
-from cdi_rl.envs.pickplace.detector import quantise
+from cdi_rl.envs.perception import quantise
 from cdi_rl.envs.pickplace.observation import field_slice
 from cdi_rl.envs.pickplace.operators import OBJECT_TYPES
 
