@@ -169,6 +169,10 @@ class RewardsConfig:
         )
 
 
+POOL_TRIES = 10
+"""Reset seeds tried per failure state wanted (``cdi_rl.cdi.failures.TRIES``)."""
+
+
 @dataclass(frozen=True, slots=True)
 class TaskConfig:
     """The task: the failed operator of a novelty, started in the failure state."""
@@ -178,14 +182,33 @@ class TaskConfig:
     novelty: str = "locked"
     """The novelty injected."""
     failure_seed: int = 0
-    """Seed of the base-plan episode whose failure state ``s_f`` every episode starts from."""
+    """Seed of the base-plan episode whose failure state ``s_f`` the agent meets (and, without
+    a ``pool``, every training episode starts from)."""
     horizon: int = 100
     """Steps per episode (time-limit truncation)."""
     record: bool = True
     """Record the symbolic transitions experienced (``transitions.jsonl``, for the learner)."""
+    pool: int = 0
+    """Failure states sampled from other episodes for CDI to train from (``cdi_rl.cdi.failures``;
+    training episodes reset into uniform draws); 0: every episode starts in ``s_f``."""
+    held_out: int = 0
+    """Held-out failure states every evaluation runs once from (the same for every method and
+    learning seed; disjoint from the pool); 0: evaluate from ``s_f``."""
+    pool_seed: int = 1_000
+    """First reset seed of the pool's episodes (seeds ``pool_seed, pool_seed + 1, ...``)."""
+    held_out_seed: int = 100_000
+    """First reset seed of the held-out episodes."""
 
     def __post_init__(self) -> None:
         _check(self.horizon > 0, "task.horizon must be positive")
+        _check(self.pool >= 0 and self.held_out >= 0, "task.pool and task.held_out must be >= 0")
+        _check(min(self.pool_seed, self.held_out_seed, self.failure_seed) >= 0, "negative seed")
+        pool = range(self.pool_seed, self.pool_seed + POOL_TRIES * self.pool)
+        held = range(self.held_out_seed, self.held_out_seed + POOL_TRIES * self.held_out)
+        _check(not (set(pool) & set(held)), f"task.pool_seed and task.held_out_seed ranges "
+               f"overlap: the pool tries seeds {pool.start}-{pool.stop - 1}, the held-out set "
+               f"{held.start}-{held.stop - 1}")  # fmt: skip
+        _check(self.failure_seed not in held, "task.failure_seed is one of the held-out seeds")
 
 
 @dataclass(frozen=True, slots=True)

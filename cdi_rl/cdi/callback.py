@@ -41,6 +41,7 @@ class CDICallback(BaseCallback):
     :param total: the budget (env steps).
     :param observer: receives the evaluation rows and the progress, or ``None``.
     :param t0: the run's start (``time.perf_counter()``).
+    :param eval_episodes: episodes per evaluation (one from each held-out failure state).
     """
 
     def __init__(
@@ -52,10 +53,12 @@ class CDICallback(BaseCallback):
         *,
         observer: Observer | None = None,
         t0: float,
+        eval_episodes: int = 1,
     ) -> None:
         super().__init__()
         self.loop, self.envs, self.eval_env = loop, envs, eval_env
         self.total, self.observer, self.t0 = total, observer, t0
+        self.eval_episodes = eval_episodes
         self.rows: list[EvalRow] = []
         self.offset = 0
         """Env steps taken outside SAC's ``learn`` (pokes, repair tests)."""
@@ -118,7 +121,7 @@ class CDICallback(BaseCallback):
     def evaluate(self) -> EvalRow:
         """Evaluate the deterministic policy now; return (and keep) the row."""
         loop = self.loop
-        res = evaluate(self.model, self.eval_env.env, loop.plan.machine, loop.config.eval.episodes)
+        res = evaluate(self.model, self.eval_env.env, loop.plan.machine, self.eval_episodes)
         recent = loop.successes[-100:]
         row: dict[str, float | str] = {
             "step": self.num_timesteps + self.offset,

@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Literal
 
 import torch
 from stable_baselines3.common.utils import set_random_seed
@@ -53,9 +54,10 @@ from cdi_plan.model import State, Transition
 from cdi_plan.planning.protocol import PlanFunction
 from cdi_plan.problem import Goal
 from cdi_rl.cdi.callback import CDICallback
-from cdi_rl.cdi.environment import make_ipt_env
+from cdi_rl.cdi.environment import IPTEnv, make_ipt_env
 from cdi_rl.cdi.experience import Entry
 from cdi_rl.cdi.exploration import run_pokes
+from cdi_rl.cdi.failures import FailurePool
 from cdi_rl.cdi.loop import Loop
 from cdi_rl.cdi.observe import Observer
 from cdi_rl.cdi.repairs import RepairTests
@@ -92,6 +94,7 @@ def discover(
     executor: Executor | None = None,
     constrain_failed: bool = True,
     observer: Observer | None = None,
+    pool: FailurePool | None = None,
 ) -> Discovery:
     """Run Curiosity-Driven Imagination on ``ipt`` (see the module docstring).
 
@@ -107,6 +110,8 @@ def discover(
     :param constrain_failed: constrain ``o_f`` in ``sigma_im`` (not for an executor whose
         initiation test was false: its operator did not fail, the state was not as planned).
     :param observer: receives the evaluations, the progress and ``T_k``.
+    :param pool: failure states to train from (Sample_state) and the held-out ones every
+        evaluation runs once from; ``None``: train and evaluate in ``s_f``.
     """
     c = config
     before = prior if prior is not None else Prior()
@@ -118,12 +123,18 @@ def discover(
     placeholder = RewardMachine.from_plan(
         [State(ipt.start.facts), ipt.goal_state()], numeric="none", invariant="none"
     )
-    envs = [
-        make_ipt_env(ipt, world.make_env, placeholder, detector, horizon=c.task.horizon,
-                     slots=slots, terminate_on_dead=c.rewards.terminate_on_dead)
-        for _ in range(2)
-    ]  # fmt: skip
-    train, evaluation = envs
+    train_starts = [s.snapshot for s in pool.train] if pool is not None else None
+    eval_starts = [s.snapshot for s in pool.held_out] if pool is not None else None
+
+    def make(starts: list[object] | None, order: Literal["random", "cycle"]) -> IPTEnv:
+        return make_ipt_env(
+            ipt, world.make_env, placeholder, detector, horizon=c.task.horizon, slots=slots,
+            terminate_on_dead=c.rewards.terminate_on_dead, starts=starts, order=order,
+            seed=c.seed,
+        )  # fmt: skip
+
+    train, evaluation = make(train_starts, "random"), make(eval_starts, "cycle")
+    envs = [train, evaluation]
     train.experience.entries.extend(before.entries)
     loop = Loop(
         ipt,
@@ -149,7 +160,10 @@ def discover(
         env.env.set_machine(loop.plan.machine)
     agent = make_agent(c, train.env, loop.plan.machine, loop.plan.waypoints, slots=slots)
     model = agent.model
-    callback = CDICallback(loop, envs, evaluation, c.steps, observer=observer, t0=t0)
+    episodes = len(eval_starts) if eval_starts else c.eval.episodes
+    callback = CDICallback(
+        loop, envs, evaluation, c.steps, observer=observer, t0=t0, eval_episodes=episodes
+    )
     if c.cdi.explore == "landmarks":
         callback.offset = run_pokes(
             train, model, loop, world.pokes, horizon=c.task.horizon, budget=c.steps

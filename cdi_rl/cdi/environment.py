@@ -12,9 +12,9 @@ between episodes.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import gymnasium as gym
 from gymnasium.wrappers import TimeLimit
@@ -59,11 +59,20 @@ def make_ipt_env(
     horizon: int,
     slots: int,
     terminate_on_dead: bool = True,
+    starts: Sequence[object] | None = None,
+    order: Literal["random", "cycle"] = "random",
+    seed: int = 0,
 ) -> IPTEnv:
-    """Return the env of the modified MDP: world → ``β`` → horizon → ``s_f`` → ``T_k`` → machine."""
+    """Return the env of the modified MDP: world → ``β`` → horizon → ``s_f`` → ``T_k`` → machine.
+
+    :param starts: the snapshots episodes start from (default: ``s_f``'s alone).
+    :param order: how they are drawn (``"random"``: uniformly, ``"cycle"``: in turn).
+    :param seed: the draws' seed.
+    """
     success = TaskSuccess(Perceive(make_world(), detector), ipt.goal)
     env: gym.Env[Any, Any] = EnvTermination(success)
-    env = ResetInto(TimeLimit(env, max_episode_steps=horizon), ipt.snapshot)
+    snapshots = list(starts) if starts else [ipt.snapshot]
+    env = ResetInto(TimeLimit(env, max_episode_steps=horizon), snapshots, order=order, seed=seed)
     experience = Experience(env)
     wrapped = RewardMachineWrapper(
         experience,

@@ -31,7 +31,11 @@ def run_pokes(
     horizon: int,
     budget: int,
 ) -> int:
-    """Run the pokes ``pokes(obs)`` offers from ``s_f``; return the env steps they took.
+    """Run the pokes ``pokes(obs)`` offers; return the env steps they took.
+
+    Each poke is an episode of the training env; with a pool of failure states it starts in a
+    draw from the pool, and its policy is the one the world offers for that draw's observation
+    (landmarks move with the layout).
 
     :param env: the training env (its machine and ``β`` follow the loop's plan).
     :param model: SAC (its replay buffer gets the pokes' steps).
@@ -46,8 +50,13 @@ def run_pokes(
     buf = model.replay_buffer
     if not isinstance(buf, MachineReplayBuffer):
         raise TypeError("CDI needs SAC with a MachineReplayBuffer")
-    for policy in pokes(np.asarray(obs[: len(obs) - wrapper.slots])):
+    count = len(pokes(np.asarray(obs[: len(obs) - wrapper.slots])))
+    for k in range(count):
         obs, _ = wrapper.reset()
+        offered = pokes(np.asarray(obs[: len(obs) - wrapper.slots]))  # this episode's start
+        if k >= len(offered):
+            continue
+        policy = offered[k]
         length = 0
         for _ in range(horizon):
             if steps + (loop.tests.total if loop.tests is not None else 0) >= budget // 2:

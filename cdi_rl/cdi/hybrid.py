@@ -28,11 +28,12 @@ from cdi_plan.problem import Problem
 from cdi_plan.regress import regress
 from cdi_rl.cdi.discover import Prior, discover
 from cdi_rl.cdi.experience import Entry, Experience
+from cdi_rl.cdi.failures import FailurePool, sample_failures
 from cdi_rl.cdi.knowledge import Knowledge
 from cdi_rl.cdi.planner import default_planner
 from cdi_rl.cdi.run_files import RunFiles
 from cdi_rl.cdi.values import Discovery, LearnedPolicy, StretchIPT
-from cdi_rl.configs import TrainConfig
+from cdi_rl.configs import POOL_TRIES, TrainConfig
 from cdi_rl.envs.executors import ExecutionResult, Executor, execute, run_plan
 from cdi_rl.envs.perception import Perceive
 from cdi_rl.envs.world import World
@@ -250,12 +251,42 @@ class HybridAgent:
             executor=self._executor(ipt.failed),
             constrain_failed=result.status != "not_applicable",
             observer=self.files.observer(n),
+            pool=self._pool(plan, i, result),
         )
         self.discoveries.append(discovery)
         if discovery.operator is not None:
             self._learn(ipt.failed, result, discovery)
         self.files.write_discovery(n, ipt, discovery)
         return discovery
+
+    def _pool(self, plan: tuple[Atom, ...], i: int, result: ExecutionResult) -> FailurePool | None:
+        """Return the failure states to train from and the held-out ones (``[task] pool``).
+
+        Other episodes of the world, run with the same plan, that fail at the same step in the
+        same way from a state with the same facts (Sample_state).
+        """
+        c = self.config.task
+        if c.pool == 0 and c.held_out == 0:
+            return None
+        steps = [self._executor(a) for a in plan]
+        env = self.world.make_env()
+        found = {}
+        skipped = 0
+        for name, first, count in (("train", c.pool_seed, c.pool), ("held_out", c.held_out_seed,
+                                                                     c.held_out)):  # fmt: skip
+            seeds = range(first, first + POOL_TRIES * count)
+            found[name], missed = sample_failures(
+                env, steps, i, self.detector, seeds, count,
+                facts=result.start.facts, status=result.status,
+            )  # fmt: skip
+            skipped += missed
+        env.close()
+        pool = FailurePool(tuple(found["train"]), tuple(found["held_out"]), skipped)
+        self.log.append(
+            f"{plan[i]}: {len(pool.train)} training and {len(pool.held_out)} held-out failure "
+            f"states ({skipped} episodes skipped)"
+        )
+        return pool
 
     def _learn(self, failed: Atom, result: ExecutionResult, discovery: Discovery) -> None:
         """Add the discovered operator, its executor and the confirmed repair to the knowledge."""

@@ -18,6 +18,7 @@ Numpy and Gymnasium only. The pieces:
 from cdi_rl.envs.executors import (
     ExecutionResult,
     Executor,
+    GroundOperator,
     PlanRun,
     SnapshotEnv,
     condition,
@@ -45,7 +46,6 @@ from cdi_rl.envs.pickplace.operators import (
     BASE_PLAN,
     OBJECT_TYPES,
     TASK_GOAL,
-    GroundOperator,
 )
 from cdi_rl.envs.pickplace.oracles import base_plan, oracle_plan, register_oracle
 from cdi_rl.envs.pickplace.world import PickPlaceWorld

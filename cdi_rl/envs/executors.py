@@ -102,7 +102,6 @@ class GroundOperator:
         return State((state.facts - self.delete) | self.add, state.fluents)
 
 
-
 @dataclass(frozen=True, slots=True)
 class Executor:
     """An executor ``<I, pi, beta>`` with a step budget.

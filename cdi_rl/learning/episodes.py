@@ -9,9 +9,11 @@ reward-machine wrapper, whose ``terminated`` also covers the machine.
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Sequence
+from typing import Any, Literal
 
 import gymnasium as gym
+import numpy as np
 
 from cdi_plan.exceptions import InputError
 from cdi_plan.problem import Goal
@@ -33,19 +35,47 @@ class EnvTermination(gym.Wrapper[Any, Any, Any, Any]):
 
 
 class ResetInto(gym.Wrapper[Any, Any, Any, Any]):
-    """Start every episode in a fixed world snapshot (the failure state ``s_f``)."""
+    """Start every episode in a world snapshot: a failure state ``s_f``, or one of several.
 
-    def __init__(self, env: gym.Env[Any, Any], snapshot: Any) -> None:
+    :param env: the world (it resets into ``options={"snapshot": s}``).
+    :param snapshots: the snapshots to draw from (one: every episode starts there).
+    :param order: ``"random"``: a uniform draw at every reset (training from a pool);
+        ``"cycle"``: each in turn, from the first (an evaluation, once from each).
+    :param seed: the draws' seed.
+    """
+
+    def __init__(
+        self,
+        env: gym.Env[Any, Any],
+        snapshots: Sequence[object],
+        *,
+        order: Literal["random", "cycle"] = "random",
+        seed: int = 0,
+    ) -> None:
         super().__init__(env)
-        self.snapshot = snapshot
+        self.snapshots: tuple[object, ...] = tuple(snapshots)
+        if not self.snapshots:
+            raise InputError("ResetInto needs at least one snapshot")
+        self.order = order
+        self._rng = np.random.default_rng(seed)
+        self._next = 0
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[Any, dict[str, Any]]:
-        """Reset into the snapshot (other options are an error)."""
+        """Reset into the next snapshot (other options are an error)."""
         if options:
             raise InputError(f"ResetInto takes no reset options, got {sorted(options)}")
-        return self.env.reset(seed=seed, options={"snapshot": self.snapshot})
+        return self.env.reset(seed=seed, options={"snapshot": self._draw()})
+
+    def _draw(self) -> object:
+        n = len(self.snapshots)
+        if n == 1:
+            return self.snapshots[0]
+        if self.order == "cycle":
+            snap, self._next = self.snapshots[self._next], (self._next + 1) % n
+            return snap
+        return self.snapshots[int(self._rng.integers(n))]
 
 
 class TaskSuccess(gym.Wrapper[Any, Any, Any, Any]):

@@ -192,7 +192,7 @@ def make_task_env(
             env, record, det, object_types=OBJECT_TYPES, episode_prefix=episode_prefix
         )
     env = EnvTermination(TaskSuccess(Perceive(env, det), task.goal))
-    env = ResetInto(TimeLimit(env, max_episode_steps=task.config.horizon), task.snapshot)
+    env = ResetInto(TimeLimit(env, max_episode_steps=task.config.horizon), [task.snapshot])
     return RewardMachineWrapper(
         env, rm, lambda obs, info: percept(info), terminate_on_dead=terminate_on_dead
     )
