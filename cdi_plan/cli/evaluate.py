@@ -3,24 +3,36 @@
 The syntactic part is :func:`cdi_plan.evaluate.evaluate_files` (AMLGym's precision and recall,
 extended to numeric preconditions and effects); with ``--problems``, the solving part is
 :func:`cdi_plan.planning.solving.solve_check` on every problem given. See ``docs/evaluation.md``.
+
+Exit status: 0 the report is printed; 1 every problem ended in ``error`` (the report is printed,
+then one line); 2 bad input (a missing or invalid domain or problem, a folder without problems,
+an engine or Java that is not installed); 130 interrupted.
 """
 
 from __future__ import annotations
 
 import json
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import click
 
-from cdi_plan.cli.common import NO_RESULT, fail, reporting_errors
-from cdi_plan.evaluate import ALL_CATEGORIES, CATEGORIES, EvaluationReport, evaluate_files
+from cdi_plan.cli.common import (
+    NO_RESULT,
+    OK,
+    CdiCommand,
+    Failure,
+    Seconds,
+    progress_bar,
+    progress_option,
+)
 from cdi_plan.exceptions import InputError
 
 if TYPE_CHECKING:
-    from cdi_plan.planning.solving import SolvingReport
+    from cdi_plan.evaluate import EvaluationReport
+    from cdi_plan.planning.solving import ProblemResult, SolvingReport
 
 __all__ = ["main", "problem_files"]
 
@@ -35,7 +47,13 @@ _LABELS = {
 _DOMAIN_FILE = re.compile(r"\(\s*define\s*\(\s*domain\b", re.IGNORECASE)
 
 
-@click.command(name="cdi-eval", context_settings={"help_option_names": ["-h", "--help"]})
+@click.command(
+    name="cdi-eval",
+    cls=CdiCommand,
+    epilog="Exit status: 0 the report is printed; 1 every problem ended in error (nothing could "
+    "be planned); 2 bad input (a missing or invalid file, an engine or Java not installed); "
+    "130 interrupted.",
+)
 @click.argument("learned", metavar="LEARNED.pddl")
 @click.argument("true", metavar="TRUE.pddl")
 @click.option(
@@ -49,19 +67,13 @@ _DOMAIN_FILE = re.compile(r"\(\s*define\s*\(\s*domain\b", re.IGNORECASE)
 @click.option(
     "--planner",
     default="enhsp",
-    show_default=True,
     help="The unified-planning one-shot engine of the solving check (enhsp for numeric "
     "domains, fast-downward, pyperplan, ...).",
 )
-@click.option(
-    "--timeout",
-    type=click.FloatRange(min=0, min_open=True),
-    default=60.0,
-    show_default=True,
-    help="Seconds per planner call.",
-)
+@click.option("--timeout", type=Seconds(), default=60.0, help="Seconds per planner call.")
 @click.option("--json", "as_json", is_flag=True, help="Print the full report as JSON.")
 @click.option("-v", "--verbose", is_flag=True, help="List the missing and extra parts.")
+@progress_option
 def main(
     learned: str,
     true: str,
@@ -70,17 +82,22 @@ def main(
     timeout: float,
     as_json: bool,
     verbose: bool,
-) -> None:
+    no_progress: bool,
+) -> int:
     """Score LEARNED.pddl against TRUE.pddl: precision and recall per operator and category.
 
     With --problems, every problem is then planned with LEARNED and its plan validated in TRUE
     (the solving ratio). Operators are matched by name (case-insensitive, - and _ equivalent),
     parameters by position. See docs/evaluation.md.
     """
-    with reporting_errors():
-        problems = [p for path in problem_paths for p in problem_files(path)]
-        syntactic = evaluate_files(learned, true)
-        solving = _solve(learned, true, problems, planner, timeout) if problems else None
+    problems = [p for path in problem_paths for p in problem_files(path)]
+    from cdi_plan.evaluate import evaluate_files
+
+    syntactic = evaluate_files(learned, true)
+    solving = None
+    if problems:
+        with progress_bar(enabled=not no_progress, total=len(problems), desc="solving") as tick:
+            solving = _solve(learned, true, problems, planner, timeout, lambda _: tick(1))
     if as_json:
         data = {"syntactic": syntactic.to_json()}
         if solving is not None:
@@ -92,7 +109,8 @@ def main(
             click.echo()
             click.echo(_solving_table(solving))
     if solving is not None and solving.counts()["error"] == solving.problems:
-        fail(f"no problem could be planned: {solving.results[0].message}", NO_RESULT)
+        raise Failure(f"no problem could be planned: {solving.results[0].message}", NO_RESULT)
+    return OK
 
 
 def problem_files(path: str) -> list[Path]:
@@ -119,17 +137,25 @@ def problem_files(path: str) -> list[Path]:
 
 
 def _solve(
-    learned: str, true: str, problems: Sequence[Path], planner: str, timeout: float
+    learned: str,
+    true: str,
+    problems: Sequence[Path],
+    planner: str,
+    timeout: float,
+    done: Callable[[ProblemResult], object],
 ) -> SolvingReport:
     try:
         from cdi_plan.planning.solving import solve_check
     except ImportError:
-        fail("the solving check needs unified-planning and up-enhsp: pip install 'cdi[planner]'")
-        raise
-    return solve_check(learned, true, problems, engine=planner, timeout=timeout)
+        raise Failure(
+            "the solving check needs unified-planning and up-enhsp: pip install 'cdi[planner]'"
+        ) from None
+    return solve_check(learned, true, problems, engine=planner, timeout=timeout, progress=done)
 
 
 def _table(report: EvaluationReport, verbose: bool) -> str:
+    from cdi_plan.evaluate import ALL_CATEGORIES, CATEGORIES
+
     categories = ALL_CATEGORIES if _numeric(report) else CATEGORIES
     cells = "  ".join(f"{_LABELS[c] + ' P/R':>12}" for c in categories)
     rows = [f"{'operator':<24} {'P':>5} {'R':>5}  {cells}"]

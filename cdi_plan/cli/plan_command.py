@@ -1,18 +1,28 @@
 """The ``cdi-plan`` command (see :mod:`cdi_plan.cli.plan`, its entry point): options, output.
 
-Exit status: 0 plan found, 1 proven unsolvable, 3 timeout, 2 bad input, missing planner or
-Java, or an engine crash; every failure prints one line on standard error.
+Exit status: 0 plan found, 1 no plan (the engine proved, or its search concluded, that there is
+none), 3 timeout, 2 bad input, missing planner or Java, or an engine crash; 130 interrupted.
+Every failure prints one line ``cdi-plan: ...`` on standard error.
 """
 
 from __future__ import annotations
 
 import json
-import sys
 from typing import Any
 
 import click
 
-from cdi_plan.cli.common import BAD_INPUT, NO_RESULT, TIMEOUT, fail, reporting_errors
+from cdi_plan.cli.common import (
+    BAD_INPUT,
+    NO_RESULT,
+    OK,
+    TIMEOUT,
+    CdiCommand,
+    Failure,
+    Seconds,
+    elapsed,
+    progress_option,
+)
 from cdi_plan.planning.early import EarlyRun, run_key, start_early
 from cdi_plan.planning.enhsp_launch import ENHSP_SEARCH
 from cdi_plan.planning.result import PlanResult, PlanStatus, state_to_json
@@ -24,7 +34,7 @@ from cdi_plan.planning.result import PlanResult, PlanStatus, state_to_json
 __all__ = ["main"]
 
 _EXIT = {
-    PlanStatus.FOUND: 0,
+    PlanStatus.FOUND: OK,
     PlanStatus.UNSOLVABLE: NO_RESULT,
     PlanStatus.TIMEOUT: TIMEOUT,
     PlanStatus.ERROR: BAD_INPUT,
@@ -46,7 +56,12 @@ def _json(result: PlanResult, problem: Any, domain_file: str, problem_file: str)
     return json.dumps(data, indent=2)
 
 
-@click.command(name="cdi-plan", context_settings={"help_option_names": ["-h", "--help"]})
+@click.command(
+    name="cdi-plan",
+    cls=CdiCommand,
+    epilog="Exit status: 0 plan found; 1 no plan (unsolvable); 2 bad input, missing planner or "
+    "Java, or an engine crash; 3 timeout; 130 interrupted.",
+)
 @click.pass_context
 @click.argument("domain_file", metavar="DOMAIN.pddl")
 @click.argument("problem_file", metavar="PROBLEM.pddl")
@@ -54,16 +69,14 @@ def _json(result: PlanResult, problem: Any, domain_file: str, problem_file: str)
 @click.option(
     "--planner",
     default="enhsp",
-    show_default=True,
     help=f"Engine: {', '.join(sorted(ENHSP_SEARCH))} (ENHSP run directly; enhsp-opt is "
     "cost-optimal), "
     "or any installed unified-planning engine, e.g. up:enhsp, pyperplan, fast-downward.",
 )
 @click.option(
     "--timeout",
-    type=click.FloatRange(min=0, min_open=True),
+    type=Seconds(),
     default=60.0,
-    show_default=True,
     help="Seconds for the engine, JVM start included.",
 )
 @click.option(
@@ -73,6 +86,7 @@ def _json(result: PlanResult, problem: Any, domain_file: str, problem_file: str)
     metavar="OPT",
     help="An option for java when ENHSP runs directly, e.g. -XX:TieredStopAtLevel=1 (repeatable).",
 )
+@progress_option
 def main(
     ctx: click.Context,
     domain_file: str,
@@ -81,25 +95,26 @@ def main(
     planner: str,
     timeout: float,
     jvm_options: tuple[str, ...],
-) -> None:
+    no_progress: bool,
+) -> int:
     """Solve PROBLEM.pddl in DOMAIN.pddl and print one (action arg ...) per line, then the cost."""
     early = _early_run(ctx.obj, planner, domain_file, problem_file, timeout, jvm_options)
-    with reporting_errors():
-        try:
+    try:
+        with elapsed(enabled=not no_progress, limit=timeout, desc="planning"):
             result, problem = _solve(
                 domain_file, problem_file, planner, timeout, jvm_options, early
             )
-        finally:
-            if early is not None:
-                early.cancel()
+    finally:
+        if early is not None:
+            early.cancel()
     if as_json:
         click.echo(_json(result, problem, domain_file, problem_file))
     elif result.found:
         click.echo(_text(result))
     code = _EXIT[result.status]
-    if code:
-        fail(f"{result.status.value}: {result.message}", code)
-    sys.exit(0)
+    if code != OK:
+        raise Failure(f"{result.status.value}: {result.message}", code)
+    return OK
 
 
 def _early_run(

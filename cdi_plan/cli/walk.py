@@ -1,50 +1,56 @@
-"""``cdi-walk``: write random-walk transitions of PDDL problems as JSON lines."""
+"""``cdi-walk``: write random-walk transitions of PDDL problems as JSON lines.
+
+Exit status: 0 the transitions are written; 2 bad input (a missing or invalid PDDL file, a
+problem that does not fit the domain, a feature the simulator lacks, an output that cannot be
+written or is an input); 130 interrupted. The files are checked as every cdi command checks
+PDDL (:mod:`cdi_plan.io.pddl_read`) before unified-planning is imported and simulates them.
+"""
 
 from __future__ import annotations
 
-import os
 import sys
-import tempfile
 from collections.abc import Iterable
 from dataclasses import replace
-from pathlib import Path
 from typing import TextIO
 
 import click
 
-from cdi_plan.exceptions import InputError
+from cdi_plan.cli.common import CdiCommand, Failure, check_outputs, progress, progress_option
 
 __all__ = ["main"]
 
 
-@click.command(context_settings={"help_option_names": ["-h", "--help"]})
-@click.argument("domain", type=str)
-@click.argument("problem", type=str)
+@click.command(
+    name="cdi-walk",
+    cls=CdiCommand,
+    epilog="Exit status: 0 the transitions are written; 2 bad input (a missing or invalid PDDL "
+    "file, a problem that does not fit the domain, an output that cannot be written; an "
+    "existing output is kept); 130 interrupted.",
+)
+@click.argument("domain", metavar="DOMAIN.pddl")
+@click.argument("problem", metavar="PROBLEM.pddl")
 @click.option(
     "-n",
     "--transitions",
     "n",
     type=click.IntRange(min=0),
     default=1000,
-    show_default=True,
     help="Number of transitions to write.",
 )
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random walk.")
+@click.option("--seed", type=int, default=0, help="Seed of the random walk (any integer).")
 @click.option(
     "--problem",
     "more_problems",
-    type=str,
     multiple=True,
-    metavar="PROBLEM",
+    metavar="PROBLEM.pddl",
     help="Another problem of the same domain; episodes cycle through all problems. Repeatable.",
 )
 @click.option(
     "-o",
     "--output",
-    type=str,
     default="-",
-    show_default=True,
-    help="Output file ('-' for standard output); written atomically.",
+    metavar="FILE.jsonl",
+    help="Output file ('-': standard output); written atomically.",
 )
 @click.option(
     "--no-action",
@@ -55,9 +61,9 @@ __all__ = ["main"]
     "--episode-length",
     type=click.IntRange(min=1),
     default=50,
-    show_default=True,
     help="Reset to the initial state after this many steps (and at dead ends).",
 )
+@progress_option
 def main(
     domain: str,
     problem: str,
@@ -67,65 +73,48 @@ def main(
     output: str,
     no_action: bool,
     episode_length: int,
+    no_progress: bool,
 ) -> None:
-    """Write N random-walk transitions of PROBLEM (a PDDL problem of DOMAIN) as JSON lines.
+    """Write N random-walk transitions of PROBLEM.pddl (a problem of DOMAIN.pddl) as JSON lines.
 
-    The format is described in docs/transitions.md. Bad input exits with status 2 and one line
-    'FILE:LINE: what is wrong'.
+    The format is described in docs/transitions.md.
     """
+    problems = [problem, *more_problems]
+    check_outputs({"-o/--output": output}, [domain, *problems])
+    from cdi_plan.io.pddl_read import read_pddl_domain, read_pddl_problem
+
+    parsed = read_pddl_domain(domain)
+    for path in problems:
+        read_pddl_problem(path, parsed)
     try:
-        for path in (domain, problem, *more_problems):
-            _check_file(path)
         from cdi_plan.io.transitions import transition_to_json
         from cdi_plan.planning.walk import random_walk
-
-        records = random_walk(
-            domain, [problem, *more_problems], n, seed=seed, episode_length=episode_length
-        )
-        lines = (
-            transition_to_json(
-                replace(r.transition, action=None) if no_action else r.transition, r.objects
-            )
-            + "\n"
-            for r in records
-        )
-        count = _write(lines, output)
-    except InputError as err:
-        click.echo(str(err), err=True)
-        sys.exit(2)
     except ImportError as err:
-        click.echo(f"cdi-walk needs unified-planning: pip install 'cdi[planner]' ({err})", err=True)
-        sys.exit(2)
+        raise Failure(
+            f"cdi-walk needs unified-planning: pip install 'cdi[planner]' ({err})"
+        ) from None
+    records = random_walk(domain, problems, n, seed=seed, episode_length=episode_length)
+    shown = progress(records, enabled=not no_progress, total=n, unit="step", desc="walking")
+    lines = (
+        transition_to_json(
+            replace(r.transition, action=None) if no_action else r.transition, r.objects
+        )
+        + "\n"
+        for r in shown
+    )
+    count = _write(lines, output)
     if output != "-":
-        click.echo(f"wrote {count} transitions to {output}", err=True)
-
-
-def _check_file(path: str) -> None:
-    """Fail early, before importing unified-planning, on a path that is not a file."""
-    if not Path(path).is_file():
-        reason = "is a directory, not a PDDL file" if Path(path).is_dir() else "no such file"
-        raise InputError(reason, path)
+        click.echo(f"cdi-walk: wrote {count} transitions to {output}", err=True)
 
 
 def _write(lines: Iterable[str], output: str) -> int:
     """Write ``lines`` to ``output`` (atomically for a file); return how many were written."""
+    from cdi_plan.io.files import atomic_output
+
     if output == "-":
         return _copy(lines, sys.stdout)
-    target = Path(output)
-    if target.is_dir():
-        raise InputError("is a directory", output)
-    parent = target.parent if str(target.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError("the output folder does not exist", output)
-    fd, tmp = tempfile.mkstemp(dir=parent, prefix=f".{target.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-            count = _copy(lines, f)
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return count
+    with atomic_output(output) as f:
+        return _copy(lines, f)
 
 
 def _copy(lines: Iterable[str], out: TextIO) -> int:
@@ -134,3 +123,7 @@ def _copy(lines: Iterable[str], out: TextIO) -> int:
         out.write(line)
         count += 1
     return count
+
+
+if __name__ == "__main__":
+    main()

@@ -9,6 +9,7 @@ imports only the standard library's process tools (:mod:`cdi_plan.planning.enhsp
 
 from __future__ import annotations
 
+import math
 import os
 import shutil
 import subprocess
@@ -131,9 +132,10 @@ def start_early(
 def start_from_argv(args: Sequence[str]) -> EarlyRun | None:
     """Start ENHSP as ``cdi-plan ARGS`` would, before the command line is parsed for real.
 
-    Only plain command lines are read here (two files; ``--json``, ``--planner``, ``--timeout``,
-    ``--jvm-option``); for anything else, ``None``. Whatever this returns is checked against
-    the parsed options (:attr:`EarlyRun.key`), so a misreading costs time, never a wrong answer.
+    Only plain command lines are read here (two files; ``--json``, ``--no-progress``,
+    ``--planner``, ``--timeout``, ``--jvm-option``); for anything else, ``None``. Whatever this
+    returns is checked against the parsed options (:attr:`EarlyRun.key`), so a misreading costs
+    time, never a wrong answer.
     """
     files: list[str] = []
     options = {"--planner": "enhsp", "--timeout": "60"}
@@ -142,7 +144,7 @@ def start_from_argv(args: Sequence[str]) -> EarlyRun | None:
     while rest:
         arg = rest.pop(0)
         name, eq, value = arg.partition("=")
-        if arg == "--json":
+        if arg in ("--json", "--no-progress"):
             continue
         if name in (*options, "--jvm-option") and (eq or rest):
             value = value if eq else rest.pop(0)
@@ -158,6 +160,6 @@ def start_from_argv(args: Sequence[str]) -> EarlyRun | None:
         timeout = float(options["--timeout"])
     except ValueError:
         return None
-    if len(files) != 2 or not timeout > 0:
-        return None
+    if len(files) != 2 or not (math.isfinite(timeout) and 0 < timeout <= 1e7):
+        return None  # a bad timeout: click says what is wrong, no JVM is started
     return start_early(options["--planner"], files[0], files[1], timeout, jvm)

@@ -156,7 +156,7 @@ def solve_check(
     *,
     engine: str = "enhsp",
     timeout: float = 60.0,
-    progress: Callable[[ProblemResult], None] | None = None,
+    progress: Callable[[ProblemResult], object] | None = None,
 ) -> SolvingReport:
     """Plan every problem with the learned domain and validate the plans in the true domain.
 

@@ -53,9 +53,12 @@ def fake_solver(monkeypatch: pytest.MonkeyPatch) -> list[tuple[str, ...]]:
     pytest.importorskip("unified_planning")
     calls: list[tuple[str, ...]] = []
 
-    def solve(learned: str, true: str, problems: list[Path], planner: str, timeout: float):
+    def solve(learned: str, true: str, problems: list[Path], planner: str, timeout: float, done):
         calls.append((learned, true, *(p.name for p in problems), planner, str(timeout)))
-        return _fake_report(list(STATUSES))
+        report = _fake_report(list(STATUSES))
+        for result in report.results:
+            done(result)
+        return report
 
     monkeypatch.setattr(cli, "_solve", solve)
     return calls
@@ -127,12 +130,24 @@ def _bad_cases(tmp_path: Path) -> list[tuple[list[str], str]]:
     return [
         (
             [str(tmp_path / "nope.pddl"), str(TRUE), "--problems", str(PROBLEMS)],
-            r"^\S+nope\.pddl: cannot read the file: No such file or directory$",
+            r"^cdi-eval: \S+nope\.pddl: cannot read the file: No such file or directory$",
         ),
-        ([str(bad_domain), str(TRUE), "--problems", str(PROBLEMS)], r"^\S+bad\.pddl:2:\d+: "),
-        ([str(TRUE), str(bad_domain), "--problems", str(PROBLEMS)], r"^\S+bad\.pddl:2:\d+: "),
-        ([str(TRUE), str(TRUE), "--problems", str(empty)], r"^\S+empty: no problem files"),
-        ([str(TRUE), str(TRUE), "--problems", str(bad_problems)], r"^\S+badp/p1\.pddl:\d+"),
+        (
+            [str(bad_domain), str(TRUE), "--problems", str(PROBLEMS)],
+            r"^cdi-eval: \S+bad\.pddl:2:\d+: ",
+        ),
+        (
+            [str(TRUE), str(bad_domain), "--problems", str(PROBLEMS)],
+            r"^cdi-eval: \S+bad\.pddl:2:\d+: ",
+        ),
+        (
+            [str(TRUE), str(TRUE), "--problems", str(empty)],
+            r"^cdi-eval: \S+empty: no problem files",
+        ),
+        (
+            [str(TRUE), str(TRUE), "--problems", str(bad_problems)],
+            r"^cdi-eval: \S+badp/p1\.pddl:\d+",
+        ),
     ]
 
 
@@ -141,7 +156,10 @@ def test_bad_input_exits_2_with_one_line(tmp_path: Path) -> None:
     limit = getattr(sys, "tracebacklimit", None)
     empty = tmp_path / "empty.pddl"
     empty.write_text("")
-    cases = [*_bad_cases(tmp_path), ([str(empty), str(TRUE)], r"^\S+empty\.pddl(:1:1)?: unexp")]
+    cases = [
+        *_bad_cases(tmp_path),
+        ([str(empty), str(TRUE)], r"^cdi-eval: \S+empty\.pddl(:1:1)?: unexp"),
+    ]
     for args, pattern in cases:
         res = _invoke(*args)
         assert res.exit_code == 2, (args, res.output)
@@ -169,7 +187,7 @@ def test_every_problem_in_error_exits_1(monkeypatch: pytest.MonkeyPatch) -> None
     res = _invoke(str(TRUE), str(TRUE), "--problems", str(PROBLEMS))
     assert res.exit_code == 1
     assert res.stdout.splitlines()[-1].startswith("solving ratio 0/2")
-    assert res.stderr == "no problem could be planned: why error\n"
+    assert res.stderr == "cdi-eval: no problem could be planned: why error\n"
 
 
 # ---- real ENHSP runs
@@ -206,3 +224,42 @@ def test_true_domain_solves_its_problems_in_the_table() -> None:
     res = _invoke(str(TRUE), str(TRUE), "--problems", str(PROBLEMS), "--timeout", "30")
     assert res.exit_code == 0, res.output
     assert res.stdout.splitlines()[-1].startswith("solving ratio 2/2 with enhsp (2 valid,")
+
+
+# ---- issue 22: options refused at once, a missing planner or Java is bad input
+
+
+@pytest.mark.parametrize("timeout", ["inf", "nan", "0", "1e30"])
+def test_a_bad_timeout_is_refused_before_anything_runs(timeout: str) -> None:
+    res = _invoke(str(TRUE), str(TRUE), "--problems", str(PROBLEMS), "--timeout", timeout)
+    assert res.exit_code == 2 and res.stdout == ""
+    assert res.stderr.startswith("cdi-eval: invalid value for '--timeout'")
+    assert res.stderr.count("\n") == 1
+
+
+def test_no_java_exits_2_before_any_problem(monkeypatch: pytest.MonkeyPatch) -> None:
+    pytest.importorskip("up_enhsp")
+    monkeypatch.setenv("PATH", "")
+    res = _invoke(str(TRUE), str(TRUE), "--problems", str(PROBLEMS))
+    assert res.exit_code == 2 and res.stdout == ""
+    assert res.stderr.startswith("cdi-eval: Java is not on PATH") and res.stderr.count("\n") == 1
+
+
+def test_an_engine_that_is_not_installed_exits_2() -> None:
+    pytest.importorskip("unified_planning")
+    res = _invoke(str(TRUE), str(TRUE), "--problems", str(PROBLEMS), "--planner", "nope")
+    assert (
+        res.exit_code == 2 and res.stderr == "cdi-eval: unified-planning knows no engine 'nope'\n"
+    )
+
+
+def test_a_domain_cdi_plan_refuses_is_refused_here_with_the_same_message(tmp_path: Path) -> None:
+    from cdi_plan.cli.plan import main as plan
+
+    bad = tmp_path / "learned.pddl"
+    bad.write_text(TRUE.read_text().replace("(value ?c)", "(value ?c ?c)", 1))
+    evaluated = _invoke(str(bad), str(TRUE))
+    planned = CliRunner().invoke(plan, [str(bad), str(PROBLEMS / "p1.pddl")])
+    assert evaluated.exit_code == planned.exit_code == 2
+    why = evaluated.stderr.removeprefix("cdi-eval: ")
+    assert why == planned.stderr.removeprefix("cdi-plan: ") and "takes 1" in why, why

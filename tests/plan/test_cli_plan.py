@@ -60,7 +60,7 @@ def test_json_has_every_state_and_the_initial_one() -> None:
 def test_unsolvable_exits_1_with_one_line() -> None:
     code, out, err = run(DOMAIN, problem("locked"))
     assert (code, out) == (1, "")
-    assert err.count("\n") == 1 and err.startswith("unsolvable: ")
+    assert err.count("\n") == 1 and err.startswith("cdi-plan: unsolvable: ")
 
 
 @pytest.mark.java
@@ -72,7 +72,7 @@ def test_unsolvable_json_still_reports() -> None:
 @pytest.mark.java
 def test_timeout_exits_3() -> None:
     code, _, err = run(DOMAIN, problem("open"), "--timeout", "0.01")
-    assert code == 3 and err.startswith("timeout: ") and err.count("\n") == 1
+    assert code == 3 and err.startswith("cdi-plan: timeout: ") and err.count("\n") == 1
 
 
 def test_syntax_error_exits_2_with_file_line_column(tmp_path: Path) -> None:
@@ -81,8 +81,8 @@ def test_syntax_error_exits_2_with_file_line_column(tmp_path: Path) -> None:
     bad.write_text(text)
     code, out, err = run(DOMAIN, str(bad))
     assert code == 2 and out == ""
-    assert err.startswith(f"{bad}:") and err.count("\n") == 1
-    line, column = err.split(":")[1:3]
+    assert err.startswith(f"cdi-plan: {bad}:") and err.count("\n") == 1
+    line, column = err.split(":")[2:4]
     assert line.isdigit() and column.isdigit()
 
 
@@ -103,7 +103,7 @@ def test_problem_that_does_not_fit_the_domain_exits_2(
     bad = tmp_path / "p.pddl"
     bad.write_text(text.replace(old, new))
     code, _, err = run(DOMAIN, str(bad))
-    assert code == 2 and message in err and err.startswith(f"{bad}:")
+    assert code == 2 and message in err and err.startswith(f"cdi-plan: {bad}:")
 
 
 def test_missing_file_exits_2() -> None:
@@ -133,9 +133,24 @@ def test_uninstalled_unified_planning_engine_exits_2() -> None:
     assert code == 2 and "pip install up-fast-downward" in err
 
 
-def test_bad_timeout_is_a_usage_error() -> None:
-    code, _, err = run(DOMAIN, problem("open"), "--timeout", "0")
-    assert code == 2 and "timeout" in err.lower()
+@pytest.mark.parametrize("timeout", ["0", "-1", "inf", "nan", "1e30", "soon"])
+def test_bad_timeout_is_a_one_line_usage_error(timeout: str) -> None:
+    code, out, err = run(DOMAIN, problem("open"), "--timeout", timeout)
+    assert (code, out) == (2, "")
+    assert err == (
+        f"cdi-plan: invalid value for '--timeout': {timeout!r} is not a number of seconds in "
+        "(0, 1e+07] (see cdi-plan --help)\n"
+    )
+
+
+def test_unified_planning_enhsp_without_java_exits_2_with_one_line(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    pytest.importorskip("up_enhsp")
+    monkeypatch.setenv("PATH", "")
+    code, out, err = run(DOMAIN, problem("open"), "--planner", "up:enhsp")
+    assert (code, out) == (2, "")
+    assert err.startswith("cdi-plan: Java is not on PATH") and err.count("\n") == 1
 
 
 @pytest.mark.java
@@ -162,4 +177,4 @@ def test_as_a_subprocess_no_traceback_ever() -> None:
 def test_engine_crash_exits_2_with_one_line() -> None:
     code, out, err = run(DOMAIN, problem("open"), "--jvm-option=-Xbogus")
     assert (code, out) == (2, "")
-    assert err.startswith("error: ENHSP ended without a plan") and err.count("\n") == 1
+    assert err.startswith("cdi-plan: error: ENHSP ended without a plan") and err.count("\n") == 1

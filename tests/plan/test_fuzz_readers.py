@@ -7,11 +7,14 @@ Bounded (a few hundred examples in all, deadline off) so that the file runs in s
 from __future__ import annotations
 
 import json
+import tempfile
 from pathlib import Path
 
+from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from cdi_plan.cli.learn_ops import main as learn_ops
 from cdi_plan.domain import Domain
 from cdi_plan.exceptions import InputError
 from cdi_plan.io.pddl_read import (
@@ -211,3 +214,36 @@ def test_pddl_mutated_domains(text: str) -> None:
 @given(mutated(PROBLEMS))
 def test_pddl_mutated_problems(text: str) -> None:
     _read_problem(text)
+
+
+@settings(max_examples=30, deadline=None, database=None)
+@given(
+    st.lists(
+        mutated(JSONL) | st.binary(max_size=40).map(lambda b: b.decode("latin-1")),
+        min_size=1,
+        max_size=3,
+    )
+)
+def test_the_cli_exits_0_or_2_with_one_line(lines: list[str]) -> None:
+    data = "".join(line.replace("\n", " ") + "\n" for line in lines).encode("utf-8", "replace")
+    res = CliRunner().invoke(learn_ops, ["-"], input=data)
+    assert isinstance(res.exception, SystemExit) or res.exception is None, res.exception
+    assert res.exit_code in (0, 2)
+    if res.exit_code == 2:
+        assert res.stderr.startswith("cdi-learn-ops: <stdin>") and res.stderr.count("\n") == 1
+
+
+@settings(max_examples=30, deadline=None, database=None)
+@given(mutated(DOMAINS))
+def test_cdi_eval_exits_0_or_2_with_one_line_on_any_domain(text: str) -> None:
+    from cdi_plan.cli.evaluate import main as evaluate
+
+    with tempfile.TemporaryDirectory() as folder:
+        learned = Path(folder) / "learned.pddl"
+        learned.write_text(text, encoding="utf-8", errors="replace")
+        true = FIXTURES / "domains" / "blocksworld" / "domain.pddl"
+        res = CliRunner().invoke(evaluate, [str(learned), str(true)])
+    assert isinstance(res.exception, SystemExit) or res.exception is None, res.exception
+    assert res.exit_code in (0, 2)
+    if res.exit_code == 2:
+        assert res.stderr.startswith(f"cdi-eval: {learned}") and res.stderr.count("\n") == 1

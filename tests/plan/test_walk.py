@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import json
+import os
 import re
+import signal
 import subprocess
 import sys
+import time
 from collections import Counter
 from fractions import Fraction
 from pathlib import Path
@@ -23,7 +26,7 @@ from tests.plan.pddl_oracle import Oracle, initial_atoms
 FIXTURES = Path(__file__).parents[1] / "fixtures"
 DOMAINS = sorted(p.parent for p in (FIXTURES / "domains").glob("*/domain.pddl"))
 WALK = FIXTURES / "walk"
-ERROR_LINE = re.compile(r"^[^\s:]+(:\d+){0,2}: \S.*$")
+ERROR_LINE = re.compile(r"^cdi-walk: [^\s:]+(:\d+){0,2}: \S.*$")
 
 walk_mod = pytest.importorskip("cdi_plan.planning.walk")
 from cdi_plan.cli.walk import main  # noqa: E402
@@ -192,7 +195,7 @@ def test_output_file_is_readable_by_the_transition_reader(tmp_path: Path) -> Non
     args += ["--problem", str(domain / "p02.pddl"), "--episode-length", "10", "--seed", "3"]
     res = CliRunner().invoke(main, args)
     assert res.exit_code == 0, res.output
-    assert "wrote 30 transitions" in res.stderr
+    assert res.stderr == f"cdi-walk: wrote 30 transitions to {out}\n"
     with out.open() as f:
         records = list(transitions.iter_records(f, str(out)))
     assert len(records) == 30
@@ -230,15 +233,34 @@ BAD_CASES = {
     "domain syntax": (
         BW_DOMAIN.replace("(:action stack", "(:action stack ("),
         None,
-        r"domain\.pddl:\d+:\d+: .*syntax",
+        r"domain\.pddl:\d+:\d+: unexpected",
     ),
     "unknown predicate in problem": (
         None,
         BW_P01.replace("(ontable b1)", "(on-table b1)"),
-        r"problem\.pddl:\d+:\d+: cannot interpret \(on-table b1\)",
+        r"problem\.pddl:\d+:\d+: \(on-table b1\) uses predicate 'on-table', which the domain",
+    ),
+    "wrong arity in the domain": (
+        BW_DOMAIN.replace("(not (on ?x ?y))", "(not (on ?x))"),
+        None,
+        r"domain\.pddl:\d+:\d+: \(on \?x\) has 1 argument\(s\) but predicate 'on' takes 2",
+    ),
+    "a problem of another domain": (
+        None,
+        (FIXTURES / "walk" / "chain-p01.pddl").read_text(),
+        r"problem\.pddl:\d+:\d+: the problem is for domain 'chain', not 'blocksworld', and does",
     ),
     "unbalanced problem": (None, BW_P01 + ")\n(", r"problem\.pddl(:\d+){0,2}: "),
-    "durative actions": (DURATIVE, SMALL_PROBLEM, r"domain\.pddl: .*continuous_time"),
+    "durative actions": (
+        DURATIVE,
+        SMALL_PROBLEM,
+        r"domain\.pddl:1:\d+: requirement ':durative-actions' is not supported",
+    ),
+    "durative actions undeclared": (
+        DURATIVE.replace(":durative-actions", ":strips"),
+        SMALL_PROBLEM,
+        r"domain\.pddl:2:\d+: unexpected ':durative-action'",
+    ),
     "undefined numeric": (NUMERIC, SMALL_PROBLEM, r"problem\.pddl: numeric fluent \(fuel\)"),
 }
 
@@ -263,14 +285,23 @@ def test_bad_input_exits_2_with_one_located_line(tmp_path: Path, case: str) -> N
 def test_missing_file_and_bad_options(tmp_path: Path) -> None:
     runner = CliRunner()
     res = runner.invoke(main, [str(tmp_path / "nope.pddl"), str(tmp_path / "p.pddl")])
-    assert res.exit_code == 2 and res.stderr.strip() == f"{tmp_path / 'nope.pddl'}: no such file"
+    assert res.exit_code == 2
+    assert (
+        res.stderr
+        == f"cdi-walk: {tmp_path / 'nope.pddl'}: cannot read the file: No such file or directory\n"
+    )
     bw = FIXTURES / "domains" / "blocksworld"
     res = runner.invoke(main, [str(bw / "domain.pddl"), str(bw / "p01.pddl"), "-n", "-3"])
-    assert res.exit_code == 2
+    assert res.exit_code == 2 and res.stderr.startswith("cdi-walk: invalid value for '-n'")
+    assert res.stderr.count("\n") == 1
     res = runner.invoke(
         main, [str(bw / "domain.pddl"), str(bw / "p01.pddl"), "-o", str(tmp_path / "no" / "x")]
     )
-    assert res.exit_code == 2 and "output folder does not exist" in res.stderr
+    assert res.exit_code == 2
+    assert (
+        res.stderr
+        == f"cdi-walk: {tmp_path / 'no' / 'x'}: the folder '{tmp_path / 'no'}' does not exist\n"
+    )
 
 
 def test_console_script_runs_without_traceback(tmp_path: Path) -> None:
@@ -289,7 +320,11 @@ def test_console_script_runs_without_traceback(tmp_path: Path) -> None:
         text=True,
         check=False,
     )
-    assert bad.returncode == 2 and bad.stderr == f"{tmp_path / 'x.pddl'}: no such file\n"
+    assert bad.returncode == 2
+    assert (
+        bad.stderr
+        == f"cdi-walk: {tmp_path / 'x.pddl'}: cannot read the file: No such file or directory\n"
+    )
 
 
 def test_importing_cdi_plan_does_not_import_unified_planning() -> None:
@@ -310,3 +345,72 @@ def test_format_number_is_exact_for_finite_decimals(f: Fraction, twos: int, five
     assert ("." in text) == (value.denominator != 1)
     assert number_text(7) == "7" and number_text(Fraction(-6, 3)) == "-2"
     assert float(number_text(Fraction(1, 3))) == 1 / 3
+
+
+# ---- issue 22: outputs never destroy an input, and no exit leaves a temporary file
+
+
+def _bw_args() -> list[str]:
+    bw = FIXTURES / "domains" / "blocksworld"
+    return [str(bw / "domain.pddl"), str(bw / "p01.pddl")]
+
+
+def test_an_output_that_is_an_input_is_refused(tmp_path: Path) -> None:
+    bw = FIXTURES / "domains" / "blocksworld"
+    domain, problem = tmp_path / "d.pddl", tmp_path / "p.pddl"
+    domain.write_text((bw / "domain.pddl").read_text())
+    problem.write_text((bw / "p01.pddl").read_text())
+    for out in (domain, problem):
+        res = CliRunner().invoke(main, [str(domain), str(problem), "-n", "3", "-o", str(out)])
+        assert res.exit_code == 2 and "writing it would destroy the input" in res.stderr
+    assert domain.read_text() == (bw / "domain.pddl").read_text()
+    assert problem.read_text() == (bw / "p01.pddl").read_text()
+
+
+def test_a_fifo_output_is_refused(tmp_path: Path) -> None:
+    fifo = tmp_path / "out.jsonl"
+    os.mkfifo(fifo)
+    res = CliRunner().invoke(main, [*_bw_args(), "-n", "3", "-o", str(fifo)])
+    assert (
+        res.exit_code == 2
+        and res.stderr
+        == f"cdi-walk: {fifo}: is a FIFO, not a regular file: cdi writes regular files\n"
+    )
+
+
+def _walk_process(out: Path) -> subprocess.Popen[str]:
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
+    return subprocess.Popen(
+        [sys.executable, "-m", "cdi_plan.cli.walk", *_bw_args(), "-n", "10000000", "-o", str(out)],
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
+
+
+def _wait_for_the_walk(proc: subprocess.Popen[str], started: float = 3.0) -> None:
+    time.sleep(started)  # unified-planning's import and the first steps
+    assert proc.poll() is None, proc.communicate()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT, signal.SIGTERM])
+def test_a_killed_walk_keeps_the_old_output_and_leaves_no_temporary(
+    tmp_path: Path, sig: int
+) -> None:
+    out = tmp_path / "walk.jsonl"
+    out.write_text("precious\n")
+    proc = _walk_process(out)
+    _wait_for_the_walk(proc)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    expected = {signal.SIGKILL: -9, signal.SIGINT: 130, signal.SIGTERM: 143}[sig]
+    assert proc.returncode == expected, err
+    if sig != signal.SIGKILL:
+        assert (
+            err
+            == {signal.SIGINT: "cdi-walk: interrupted\n", signal.SIGTERM: "cdi-walk: terminated\n"}[
+                sig
+            ]
+        )
+    assert out.read_text() == "precious\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["walk.jsonl"]
