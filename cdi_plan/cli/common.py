@@ -1,7 +1,8 @@
 """What every cdi command shares: exit codes, one error format, Ctrl-C, outputs, progress.
 
 Any click command of cdi (``cdi_rl``'s too) gets the convention by declaring
-``@click.command(name="cdi-NAME", cls=CdiCommand)``:
+``@command("cdi-NAME", exit_status="0 ...; 2 bad input; 130 interrupted.")`` (or
+``@click.command(name="cdi-NAME", cls=CdiCommand)``):
 
 - **exit status** 0 success, 1 no result (:data:`NO_RESULT`, e.g. unsolvable), 2 bad input
   (:data:`BAD_INPUT`: a file, an option, a missing planner), 3 timeout (:data:`TIMEOUT`), 130
@@ -52,6 +53,7 @@ __all__ = [
     "FiniteFloat",
     "Seconds",
     "check_outputs",
+    "command",
     "elapsed",
     "open_input",
     "progress",
@@ -142,6 +144,15 @@ class CdiCommand(click.Command):
         sys.exit(code)
 
 
+def command(name: str, exit_status: str) -> Callable[[Callable[..., Any]], CdiCommand]:
+    """Return a decorator making a :class:`CdiCommand` called ``name``.
+
+    :param exit_status: what each exit status means for this command, shown by ``--help``
+        after ``Exit status:``.
+    """
+    return click.command(name=name, cls=CdiCommand, epilog=f"Exit status: {exit_status}")
+
+
 class _BrokenPipe(Exception):
     """Standard output was closed by its reader (``cdi-walk ... | head``)."""
 
@@ -189,36 +200,16 @@ else:  # click < 8.2 has no generic ParamType
     _FloatParam = click.ParamType
 
 
-class Seconds(_FloatParam):
-    """A number of seconds: finite, positive and at most :attr:`limit`.
+class FiniteFloat(_FloatParam):
+    """A finite number within ``[low, high]`` (``(low, high]`` with ``low_open``).
 
     ``inf``, ``nan`` and ``1e30`` are refused as the option's usage error, not later as a crash.
     """
 
-    name = "seconds"
-    limit = 10_000_000.0
-    """The largest duration accepted (about 115 days)."""
-
-    def convert(
-        self, value: Any, param: click.Parameter | None, ctx: click.Context | None
-    ) -> float:
-        """Return ``value`` as seconds, or fail with the option's usage error."""
-        try:
-            seconds = float(value)
-        except (TypeError, ValueError):
-            seconds = math.nan
-        if not math.isfinite(seconds) or not 0 < seconds <= self.limit:
-            self.fail(f"{value!r} is not a number of seconds in (0, {self.limit:g}]", param, ctx)
-        return seconds
-
-
-class FiniteFloat(_FloatParam):
-    """A finite number within ``[low, high]`` (``nan`` and infinities are refused)."""
-
     name = "number"
 
-    def __init__(self, low: float, high: float) -> None:
-        self.low, self.high = low, high
+    def __init__(self, low: float, high: float, *, low_open: bool = False) -> None:
+        self.low, self.high, self.low_open = low, high, low_open
 
     def convert(
         self, value: Any, param: click.Parameter | None, ctx: click.Context | None
@@ -228,9 +219,32 @@ class FiniteFloat(_FloatParam):
             number = float(value)
         except (TypeError, ValueError):
             number = math.nan
-        if not (math.isfinite(number) and self.low <= number <= self.high):
-            self.fail(f"{value!r} is not a number in [{self.low:g}, {self.high:g}]", param, ctx)
+        above = number > self.low if self.low_open else number >= self.low
+        if not (math.isfinite(number) and above and number <= self.high):
+            bounds = f"{'(' if self.low_open else '['}{self.low:g}, {self.high:g}]"
+            self.fail(f"{value!r} is not {self.what} in {bounds}", param, ctx)
         return number
+
+    @property
+    def what(self) -> str:
+        """Return what the option takes, for messages."""
+        return "a number"
+
+
+class Seconds(FiniteFloat):
+    """A number of seconds: finite, positive and at most :attr:`LIMIT`."""
+
+    name = "seconds"
+    LIMIT = 10_000_000.0
+    """The largest duration accepted (about 115 days)."""
+
+    def __init__(self) -> None:
+        super().__init__(0.0, self.LIMIT, low_open=True)
+
+    @property
+    def what(self) -> str:
+        """Return what the option takes, for messages."""
+        return "a number of seconds"
 
 
 def check_outputs(outputs: Mapping[str, str | None], inputs: Iterable[str] = ()) -> None:

@@ -22,9 +22,9 @@ import click
 from cdi_plan.cli.common import (
     NO_RESULT,
     OK,
-    CdiCommand,
     Failure,
     Seconds,
+    command,
     progress_bar,
     progress_option,
 )
@@ -47,10 +47,9 @@ _LABELS = {
 _DOMAIN_FILE = re.compile(r"\(\s*define\s*\(\s*domain\b", re.IGNORECASE)
 
 
-@click.command(
-    name="cdi-eval",
-    cls=CdiCommand,
-    epilog="Exit status: 0 the report is printed; 1 every problem ended in error (nothing could "
+@command(
+    "cdi-eval",
+    exit_status="0 the report is printed; 1 every problem ended in error (nothing could "
     "be planned); 2 bad input (a missing or invalid file, an engine or Java not installed); "
     "130 interrupted.",
 )

@@ -15,9 +15,9 @@ from typing import IO
 import click
 
 from cdi_plan.cli.common import (
-    CdiCommand,
     FiniteFloat,
     check_outputs,
+    command,
     open_input,
     progress_bar,
     progress_option,
@@ -27,10 +27,9 @@ from cdi_plan.exceptions import InputError
 __all__ = ["main"]
 
 
-@click.command(
-    name="cdi-learn-ops",
-    cls=CdiCommand,
-    epilog="Exit status: 0 the domain is written; 2 bad input (the line and what is wrong are "
+@command(
+    "cdi-learn-ops",
+    exit_status="0 the domain is written; 2 bad input (the line and what is wrong are "
     "printed; an existing output is kept); 130 interrupted.",
 )
 @click.argument("transitions", metavar="TRANSITIONS.jsonl")

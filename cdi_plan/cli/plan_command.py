@@ -17,9 +17,9 @@ from cdi_plan.cli.common import (
     NO_RESULT,
     OK,
     TIMEOUT,
-    CdiCommand,
     Failure,
     Seconds,
+    command,
     elapsed,
     progress_option,
 )
@@ -56,10 +56,9 @@ def _json(result: PlanResult, problem: Any, domain_file: str, problem_file: str)
     return json.dumps(data, indent=2)
 
 
-@click.command(
-    name="cdi-plan",
-    cls=CdiCommand,
-    epilog="Exit status: 0 plan found; 1 no plan (unsolvable); 2 bad input, missing planner or "
+@command(
+    "cdi-plan",
+    exit_status="0 plan found; 1 no plan (unsolvable); 2 bad input, missing planner or "
     "Java, or an engine crash; 3 timeout; 130 interrupted.",
 )
 @click.pass_context

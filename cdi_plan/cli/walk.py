@@ -15,15 +15,14 @@ from typing import TextIO
 
 import click
 
-from cdi_plan.cli.common import CdiCommand, Failure, check_outputs, progress, progress_option
+from cdi_plan.cli.common import Failure, check_outputs, command, progress, progress_option
 
 __all__ = ["main"]
 
 
-@click.command(
-    name="cdi-walk",
-    cls=CdiCommand,
-    epilog="Exit status: 0 the transitions are written; 2 bad input (a missing or invalid PDDL "
+@command(
+    "cdi-walk",
+    exit_status="0 the transitions are written; 2 bad input (a missing or invalid PDDL "
     "file, a problem that does not fit the domain, an output that cannot be written; an "
     "existing output is kept); 130 interrupted.",
 )
