@@ -5,6 +5,7 @@ from __future__ import annotations
 import errno
 import os
 from pathlib import Path
+from typing import ClassVar
 
 import click
 import pytest
@@ -125,3 +126,56 @@ def test_check_outputs(tmp_path: Path) -> None:
         check_outputs({"-o": "-", "--report": "-"})
     with pytest.raises(InputError, match="is a folder"):
         check_outputs({"-o": str(tmp_path)})
+
+
+def test_every_planning_command_documents_its_defaults_and_exit_statuses() -> None:
+    from cdi_plan.cli.evaluate import main as evaluate
+    from cdi_plan.cli.learn_ops import main as learn_ops
+    from cdi_plan.cli.plan import main as plan
+    from cdi_plan.cli.walk import main as walk
+
+    for command, default in [
+        (learn_ops, "[default: auto]"),
+        (walk, "[default: 1000; x>=0]"),
+        (evaluate, "[default: enhsp]"),
+        (plan, "[default: 60.0]"),
+    ]:
+        res = CliRunner().invoke(command, ["--help"])
+        text = " ".join(res.stdout.split())
+        assert res.exit_code == 0 and default in text, text
+        assert "Exit status: 0 " in text and "2 bad input" in text and "--no-progress" in text
+
+
+class _FakeBar:
+    made: ClassVar[list[dict[str, object]]] = []
+
+    def __init__(self, **kwargs: object) -> None:
+        self.made.append(kwargs)
+        self.n = 0.0
+
+    def update(self, n: float) -> None:
+        self.n += n
+
+    def close(self) -> None:
+        self.made.append({"closed": self.n})
+
+
+def test_progress_is_shown_on_a_terminal_only_and_never_with_no_progress(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import sys
+
+    import tqdm
+
+    from cdi_plan.cli.common import progress
+
+    monkeypatch.setattr(tqdm, "tqdm", _FakeBar)
+    _FakeBar.made.clear()
+    assert list(progress(range(3), enabled=True, total=3)) == [0, 1, 2]
+    assert _FakeBar.made == []  # standard error is not a terminal here
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    assert list(progress(range(3), enabled=False, total=3)) == [0, 1, 2]
+    assert _FakeBar.made == []  # --no-progress
+    assert list(progress(range(3), enabled=True, total=3, desc="walking")) == [0, 1, 2]
+    assert _FakeBar.made[0]["file"] is sys.stderr and _FakeBar.made[0]["desc"] == "walking"
+    assert _FakeBar.made[-1] == {"closed": 3.0}
