@@ -196,9 +196,7 @@ def score(learned: Path, true: Path, tests: list[Path], timeout: float) -> dict[
     except InputError as e:
         out["syntax_error"] = str(e)
     solving = solve_check(learned, true, tests, timeout=timeout)
-    out["solving"] = [
-        (r.status.value, round(r.seconds, 1), r.message[:120]) for r in solving.results
-    ]
+    out["solving"] = [(r.status, round(r.seconds, 1), r.message[:120]) for r in solving.results]
     return out
 
 

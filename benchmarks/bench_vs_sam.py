@@ -177,9 +177,8 @@ def _solve(
     )
     notes = []
     for p, res in zip(problems, report.results, strict=True):
-        status = getattr(res.status, "name", str(res.status)).lower()
-        if status not in ("valid", "solved_valid"):
-            notes.append(f"{p.stem}: {status} ({str(res.message)[:90]})")
+        if res.status != "valid":
+            notes.append(f"{p.stem}: {res.status} ({res.message[:90]})")
     return report.solved, report.valid, "; ".join(notes)
 
 

@@ -1,7 +1,8 @@
 """``cdi-plan``: solve a PDDL problem and print the plan, its cost and (``--json``) its states.
 
-Exit status: 0 plan found, 1 proven unsolvable, 3 timeout, 2 bad input, missing planner or
-Java, or an engine crash; every failure prints one line on standard error.
+Exit status: 0 plan found, 1 no plan (unsolvable), 3 timeout, 2 bad input, missing planner or
+Java, or an engine crash, 130 interrupted; every failure prints one line ``cdi-plan: ...`` on
+standard error (:mod:`cdi_plan.cli.common`).
 
 The program (:func:`run`, also ``python -m cdi_plan.cli.plan``) starts ENHSP on the files from
 a first reading of the command line before it imports click, the PDDL reader or anything else

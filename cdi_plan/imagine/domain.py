@@ -12,9 +12,9 @@ grows from a stream of transitions:
 - a learned operator whose effects are those the failed grounding should have had carries the
   failed grounding's exclusion too, until some transition achieves those effects: lifting must
   not re-enable, under a new name, the very grounding that failed;
-- with ``prune`` on, dominated operators are dropped (:mod:`cdi_plan.imagine.pruning`);
+- with ``prune`` on, dominated operators are dropped (:mod:`.pruning`);
 - operator costs start at the known cost (learned: the fewest low-level steps seen) and are
-  scaled by the θ rule (:mod:`cdi_plan.imagine.costs`) through :meth:`ImaginaryDomain.scale`.
+  scaled by the θ rule (:mod:`.costs`) through :meth:`ImaginaryDomain.scale`.
 
 :meth:`ImaginaryDomain.domain` returns the current ``sigma_im`` as a frozen :class:`Domain`
 (rebuilt only after a change); :meth:`ImaginaryDomain.to_text` prints it as PDDL at any time.
@@ -39,7 +39,7 @@ from cdi_plan.imagine.hypotheses import (
 )
 from cdi_plan.imagine.pruning import effect_matches, prune, shape, subsumes
 from cdi_plan.io.pddl_names import NameMap
-from cdi_plan.io.pddl_write import domain_to_text
+from cdi_plan.io.pddl_write import domain_to_text, write_domain
 from cdi_plan.learn import LearnerConfig, OperatorLearner, constrain
 from cdi_plan.model import Atom, Number, State, Transition, is_variable
 
@@ -69,9 +69,8 @@ class ImaginaryConfig:
     """The domain name (default: the known domain's, so its problems plan in ``sigma_im`` as
     they are)."""
     hypotheses: bool = True
-    """For a known grounding that failed in a recorded state, offer the imagined repairs of
-    :mod:`cdi_plan.imagine.hypotheses` (the grounding with one more precondition that was false
-    there)."""
+    """For a known grounding that failed in a recorded state, offer the imagined repairs (the
+    grounding with one more precondition that was false there: :mod:`.hypotheses`)."""
     hypothesis_cost: int = 1
     """What an untested hypothesis costs on top of its operator when its literal's predicate
     is one no known operator mentions (``locked``, ``light_on`` in ``pickplace``): what the
@@ -146,10 +145,10 @@ class ImaginaryDomain:
         A known operator is constrained (see the module documentation); a learned one gets the
         grounding excluded until a later transition achieves its effects. With the failure
         state ``state`` (``s_f``) of a known grounding, ``sigma_im`` also offers the imagined
-        repairs of :mod:`cdi_plan.imagine.hypotheses` until a transition achieves its effects. A
-        later failure of the same grounding in another state *refutes*: only the repairs whose
-        literal is false there too remain (testing a repair where it holds, as
-        :mod:`cdi_rl.cdi` does, refutes it).
+        repairs of :mod:`.hypotheses` until a transition achieves its effects. A later failure
+        of the same grounding in another state *refutes*: only the repairs whose literal is
+        false there too remain (testing a repair where it holds, as :mod:`cdi_rl.cdi` does,
+        refutes it).
 
         :raises LearningError: ``sigma_im`` has no operator of that name and arity.
         """
@@ -278,8 +277,6 @@ class ImaginaryDomain:
 
     def write(self, path: str | os.PathLike[str], names: NameMap | None = None) -> NameMap:
         """Write ``sigma_im`` as PDDL (atomically); return the name map for problems."""
-        from cdi_plan.io.pddl_write import write_domain
-
         return write_domain(path, self.domain(), names)
 
     # -- assembly ---------------------------------------------------------------------------
