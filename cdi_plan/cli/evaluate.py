@@ -119,20 +119,23 @@ def problem_files(path: str) -> list[Path]:
     """
     root = Path(path)
     if root.is_file():
+        if _defines_domain(root):
+            raise InputError("defines a domain, not a problem", path)
         return [root]
     if not root.is_dir():
         raise InputError("no such file or folder", path)
-    found = []
-    for file in sorted(root.glob("*.pddl")):
-        try:
-            head = file.read_text(encoding="utf-8-sig")[:4096]
-        except (OSError, UnicodeDecodeError):
-            raise InputError("cannot read the file as UTF-8 text", str(file)) from None
-        if not _DOMAIN_FILE.search(head):
-            found.append(file)
+    found = [file for file in sorted(root.glob("*.pddl")) if not _defines_domain(file)]
     if not found:
         raise InputError("no problem files (*.pddl) in this folder", path)
     return found
+
+
+def _defines_domain(file: Path) -> bool:
+    try:
+        head = file.read_text(encoding="utf-8-sig")[:4096]
+    except (OSError, UnicodeDecodeError):
+        raise InputError("cannot read the file as UTF-8 text", str(file)) from None
+    return _DOMAIN_FILE.search(head) is not None
 
 
 def _solve(

@@ -113,6 +113,8 @@ def test_counts() -> None:
 def test_problem_files_skip_domains(tmp_path: Path) -> None:
     assert [p.name for p in problem_files(str(PROBLEMS))] == ["p1.pddl", "p2.pddl"]
     assert problem_files(str(PROBLEMS / "p2.pddl")) == [PROBLEMS / "p2.pddl"]
+    with pytest.raises(InputError, match=r"domain\.pddl: defines a domain, not a problem"):
+        problem_files(str(PROBLEMS / "domain.pddl"))
     with pytest.raises(InputError, match="no problem files"):
         problem_files(str(tmp_path))
     with pytest.raises(InputError, match="no such file or folder"):
