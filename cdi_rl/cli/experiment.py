@@ -3,12 +3,14 @@
 ::
 
     cdi-experiment experiments/small.toml [--out DIR] [--backend local|ray] [--workers N]
-                   [--address ADDR] [--dry-run | --report-only]
+                   [--address ADDR] [--reference METHOD] [--dry-run | --report-only]
 
 Runs go to ``DIR/<world>/<novelty>/<method>/s<seed>/`` (default ``DIR``: ``runs/<name>``);
 finished ones are not re-run, interrupted ones resume from their checkpoint. At the end
-``DIR/results.csv``, ``DIR/summary.md`` and ``DIR/curves.png`` are written from every finished
-run; ``--report-only`` writes them from the runs finished so far and runs nothing. Pending runs
+``DIR/results.csv``, ``DIR/summary.md``, ``DIR/km.csv``, ``DIR/curves.png`` and ``DIR/km.png``
+are written from every finished run (the tests compare ``--reference``, default ``bimodel``,
+with every other method); ``--report-only`` writes them from the runs finished so far and runs
+nothing. Pending runs
 start seed by seed (every world x novelty x method of the first seed, then the next seed), so a
 grid stopped part-way has the same seeds in every cell. Exit status: 0 every run finished, 1
 some run failed (``DIR/failures.log`` has the tracebacks), 2 bad input (the file, a key, a
@@ -24,6 +26,7 @@ import click
 
 from cdi_plan.exceptions import InputError
 from cdi_rl.experiments.backends import BACKENDS, run_specs
+from cdi_rl.experiments.cells import reference_method
 from cdi_rl.experiments.grid import Experiment, load_experiment
 from cdi_rl.experiments.report import write_report
 from cdi_rl.experiments.runs import (
@@ -48,6 +51,9 @@ __all__ = ["main", "pending_runs"]
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Parallel runs (default: the usable cores).")  # fmt: skip
 @click.option("--address", default=None, help="Ray cluster address (default: RAY_ADDRESS).")
+@click.option("--reference", default=None, metavar="METHOD",
+              help="The method the report tests against the others (default: bimodel if in "
+                   "the grid, else its first method).")  # fmt: skip
 @click.option("--dry-run", is_flag=True, help="List the runs and their state; run nothing.")
 @click.option("--report-only", is_flag=True,
               help="Write the report of the runs finished so far; run nothing.")  # fmt: skip
@@ -57,19 +63,21 @@ def main(
     backend: str,
     workers: int | None,
     address: str | None,
+    reference: str | None,
     dry_run: bool,
     report_only: bool,
 ) -> None:
-    """Run the grid of EXPERIMENT (a TOML file) and write results.csv, summary.md, curves.png."""
+    """Run the grid of EXPERIMENT (a TOML file) and write its report (summary.md, results.csv)."""
     try:
         exp = load_experiment(experiment)
+        ref = reference_method(exp, reference)  # a bad name fails before anything runs
         root = Path(out) if out else Path("runs") / exp.name
         if dry_run:
             _list(exp, root)
             return
         failures = [] if report_only else _run(exp, root, backend, workers, address)
         results = [r for r in (read_result(s, root) for s in exp.runs) if r is not None]
-        paths = write_report(exp, results, root)
+        paths = write_report(exp, results, root, ref)
     except (InputError, ImportError) as e:
         click.echo(f"cdi-experiment: error: {e}", err=True)
         sys.exit(2)

@@ -68,9 +68,11 @@ def test_the_local_backend_writes_runs_and_the_report(grid: tuple[Path, Path]) -
     assert [(r["method"], r["seed"], r["budget"]) for r in rows] == [
         ("bimodel", "0", "250"), ("prm-oracle", "0", "250"), ("her", "0", "250"),
     ]  # fmt: skip
-    assert (out / "curves.png").read_bytes()[:4] == b"\x89PNG"
+    for figure in ("curves.png", "km.png"):
+        assert (out / figure).read_bytes()[:4] == b"\x89PNG"
     summary = (out / "summary.md").read_text(encoding="utf-8")
-    assert "3 of 3 runs finished" in summary and "| her |" in summary and "n/a" in summary
+    assert "3 of 3 runs finished" in summary and "| her |" in summary
+    assert "bimodel against each method" in summary and "| her: T_adapt log-rank |" in summary
 
 
 def test_finished_runs_are_not_run_again(grid: tuple[Path, Path]) -> None:
