@@ -135,6 +135,7 @@ class CDICallback(BaseCallback):
             - len(loop.imaginary.known.operators),
             "plan": loop.plan.text(),
             "wall_s": round(time.perf_counter() - self.t0, 2),
+            "eval_episodes": self.eval_episodes,
         }
         self.rows.append(row)
         if self.observer is not None:

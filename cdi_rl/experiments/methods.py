@@ -110,7 +110,8 @@ def cdi_method(spec: RunSpec, out: Path) -> list[Row]:
     """
     from cdi_rl.cdi.adapt import adapt_run
 
-    keep = ("step", "success_rate", "mean_return", "mean_length", "train_success", "wall_s")
+    keep = ("step", "success_rate", "mean_return", "mean_length", "train_success", "wall_s",
+            "eval_episodes")  # fmt: skip
     rows = [{k: r[k] for k in keep if k in r} for r in adapt_run(spec.config, out)]
     write_rows(out / "eval.csv", rows, keep)
     return read_rows(out / "eval.csv")

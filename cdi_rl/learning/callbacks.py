@@ -150,6 +150,7 @@ class EvalCallback(BaseCallback):
             "icm_loss": losses.total if losses is not None else 0.0,
             "wall_s": wall,
             "steps_per_s": (self.num_timesteps - self._steps0) / max(wall, 1e-9),
+            "eval_episodes": self.episodes,
         }
         append_row(self.csv_path, row)
         if self.writer is not None:

@@ -40,11 +40,13 @@ EVAL_FIELDS = (
     "icm_loss",
     "wall_s",
     "steps_per_s",
+    "eval_episodes",
 )
-"""Columns of a training run's ``eval.csv``."""
+"""Columns of a training run's ``eval.csv`` (``eval_episodes``: the episodes an evaluation ran,
+one per held-out failure state when there is a set)."""
 
 ADAPT_FIELDS = (*EVAL_FIELDS[: EVAL_FIELDS.index("train_success") + 1],
-                "learned_operators", "plan", "wall_s")  # fmt: skip
+                "learned_operators", "plan", "wall_s", "eval_episodes")  # fmt: skip
 """Columns of a CDI run's ``eval.csv``: the training run's first ones, then its own."""
 
 
