@@ -122,7 +122,10 @@ class Loop:
         self._planned_version = self.imaginary.version
         self._planned_step = self.steps
         if self.config.rewards.machine == "goal":  # an ablation: the sparse β machine only
-            return False
+            changed = self.plan.trace[-1] != self.ipt.goal_state()  # β moved (a delegation)
+            if changed:
+                self.plan = self._machine(())
+            return changed
         result = self.planner(domain, self.problem(domain))
         if not result.found and result.status is not PlanStatus.UNSOLVABLE:
             # a timeout or an engine error proves nothing: keep the current plan

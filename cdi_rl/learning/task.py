@@ -22,14 +22,17 @@ import numpy as np
 from gymnasium.wrappers import TimeLimit
 
 from cdi_plan.exceptions import InputError
+from cdi_plan.io.pddl_read import read_domain
 from cdi_plan.model import State
 from cdi_plan.problem import Goal
+from cdi_plan.regress import regress
 from cdi_rl.configs import RewardsConfig, TaskConfig
 from cdi_rl.envs import Detector, TransitionRecorder, make_world, oracle_plan, run_plan
 from cdi_rl.envs.executors import Executor
 from cdi_rl.envs.perception import Perceive, percept
 from cdi_rl.envs.pickplace.operators import BASE_OPERATORS, OBJECT_TYPES, TASK_GOAL
 from cdi_rl.envs.pickplace.oracles import base_plan
+from cdi_rl.envs.pickplace.world import DOMAIN_FILE
 from cdi_rl.learning.episodes import EnvTermination, ResetInto, TaskSuccess
 from cdi_rl.learning.rewards import DenseWaypoints
 from cdi_rl.rm.machine import RewardConfig, RewardMachine
@@ -57,7 +60,8 @@ class AdaptationTask:
     :ivar status: how its executor failed (``timeout``, ``not_applicable``, ...).
     :ivar start: the failure state ``s_f`` (with fluents, as the detector saw it).
     :ivar snapshot: the world's snapshot at ``s_f``.
-    :ivar goal: ``β``: ``o_f``'s effects.
+    :ivar goal: ``β``: ``o_f``'s effects and what the rest of the base plan needs of them
+        (:func:`cdi_plan.regress.regress`, as the hybrid agent's Stretch-IPT has it).
     :ivar steps: the imagined plan's steps from ``s_f``, as the condition each establishes;
         the last is ``goal``.
     :ivar names: the names of those steps.
@@ -103,6 +107,9 @@ def make_task(config: TaskConfig, detector: Detector | None = None) -> Adaptatio
     if failed is None:
         raise InputError(f"the base plan does not fail under novelty {config.novelty!r}")
     op = BASE_OPERATORS[failed.name]
+    plan = base_plan()
+    rest = tuple(ex.action for ex in plan[len(result.results) :] if ex.action is not None)
+    goal = regress(read_domain(DOMAIN_FILE), op.action, rest, TASK_GOAL)  # the hybrid agent's β
     done = {r.name for r in result.results if r.success}
     steps = _imagined_steps(oracle_plan(config.novelty), done, op.action)
     trace = [State(failed.start.facts)]
@@ -116,7 +123,7 @@ def make_task(config: TaskConfig, detector: Detector | None = None) -> Adaptatio
         status=failed.status,
         start=failed.start,
         snapshot=failed.snapshot,
-        goal=op.effect,
+        goal=goal,
         steps=tuple(c for _, c in steps),
         names=tuple(n for n, _ in steps),
         trace=tuple(trace),

@@ -399,3 +399,48 @@ def test_a_repair_runs_on_the_known_executor_after_the_operator_that_prepares_it
     loaded = Knowledge.load(tmp_path, agent.detector)
     assert loaded.repairs == {repair.name: "reach_drop"}
     assert repair.name in {o.name for o in loaded.domain.operators}
+
+
+def test_with_the_goal_machine_a_delegation_moves_the_evaluated_beta() -> None:
+    from cdi_plan.model import State, Transition
+    from cdi_plan.planning.result import PlanResult
+    from cdi_rl.cdi.experience import Episode
+    from cdi_rl.cdi.loop import Loop
+    from cdi_rl.cdi.values import StretchIPT
+    from cdi_rl.envs.pickplace.world import FRAMES
+
+    def facts(*atoms: str) -> frozenset:  # type: ignore[type-arg]
+        return frozenset(parse_atom(a) for a in atoms)
+
+    s_f = facts("at_gripper(gripper,pick_bin)", "grasped(can)", "locked(door)", "light_on")
+    unlocked = facts("at_gripper(gripper,pick_bin)", "grasped(can)", "light_on")
+    at_drop = facts("at_gripper(gripper,drop_bin)", "grasped(can)", "light_on")
+    goal = Goal(facts("at_gripper(gripper,drop_bin)", "grasped(can)"),
+                facts("at_gripper(gripper,pick_bin)"))  # fmt: skip
+    ipt = StretchIPT(parse_atom("reach_drop(gripper,can,pick_bin,drop_bin)"), "timeout",
+                     State(s_f), None, goal, (), np.zeros(40))  # fmt: skip
+
+    def planner(domain: object, problem: object) -> PlanResult:
+        raise AssertionError("the goal machine plans nothing")
+
+    base = tiny("locked")
+    cfg = replace(base, rewards=replace(base.rewards, machine="goal"))  # type: ignore[attr-defined]
+    exp = _NoExperience()
+    loop = Loop(ipt, read_domain(DOMAIN_FILE), cfg, object_types=OBJECT_TYPES,  # type: ignore[arg-type]
+                frames=FRAMES, experience=exp, planner=planner)  # type: ignore[arg-type]  # fmt: skip
+    loop.imaginary.observe(Transition(State(s_f), State(unlocked), cost=4))
+    assert not loop.replan() and loop.plan.trace[-1] == ipt.goal_state()
+    worked = Transition(State(unlocked), State(at_drop), cost=30)
+    exp.episodes.append(Episode((worked,), (unlocked, at_drop), (0, 30), 30))
+    assert loop.end_episodes([1.0])  # confirmed, delegated: the machine changed with β
+    assert loop.repair is not None and loop.ipt.goal.negative == facts("locked(door)")
+    assert loop.plan.trace[-1] == loop.ipt.goal_state() != ipt.goal_state()
+    assert loop.plan.steps == ()
+
+
+def test_knowledge_copies_keep_the_repairs() -> None:
+    from cdi_rl.cdi.knowledge import Knowledge
+
+    k = Knowledge(read_domain(DOMAIN_FILE), repairs={"reach_drop-if-not-locked-door": "reach_drop"})
+    c = k.copy()
+    assert c.repairs == k.repairs and c.repairs is not k.repairs and c.domain == k.domain
