@@ -3,7 +3,7 @@
 Tests are over detector states (a :class:`~cdi_plan.problem.Goal` is such a test); the policy
 maps observations to actions; a step budget bounds a run. :func:`execute` runs one executor and
 :func:`run_plan` a sequence of them. Nothing here belongs to one world: a world supplies its
-executors through :meth:`cdi_rl.envs.world.World.executors`.
+executors through :meth:`cdi_rl.envs.world.World.executor`.
 """
 
 from __future__ import annotations
