@@ -17,7 +17,14 @@ import gymnasium as gym
 from cdi_plan.exceptions import InputError
 from cdi_rl.envs.world import World
 
-__all__ = ["WorldFactory", "load_world", "make_world", "register_world", "world_names"]
+__all__ = [
+    "WorldFactory",
+    "load_world",
+    "make_world",
+    "register_gym_id",
+    "register_world",
+    "world_names",
+]
 
 WorldFactory = Callable[..., gym.Env[Any, Any]]
 """Build a world's environment: ``factory(novelty=..., **options)``."""
@@ -81,3 +88,13 @@ def load_world(name: str = "tabletop", novelty: str = "base") -> World:
     if entry.world is None:
         raise InputError(f"world {name!r} has no World to adapt in (register it with world=...)")
     return entry.world(novelty)
+
+
+def register_gym_id(gym_id: str, entry_point: str, max_episode_steps: int) -> None:
+    """Register a world's environment as a Gymnasium id (once: a second call does nothing).
+
+    :param entry_point: ``"package.module:EnvClass"``.
+    :param max_episode_steps: the horizon ``gym.make`` wraps it in.
+    """
+    if gym_id not in gym.registry:
+        gym.register(gym_id, entry_point=entry_point, max_episode_steps=max_episode_steps)

@@ -241,27 +241,36 @@ def test_novelties_one_after_another_write_one_report(tmp_path: Path) -> None:
     assert (tmp_path / "base" / "knowledge" / "domain.pddl").exists()
 
 
+def facts(*atoms: str) -> frozenset:  # type: ignore[type-arg]
+    return frozenset(parse_atom(a) for a in atoms)
+
+
+S_F = facts("at_gripper(gripper,pick_bin)", "grasped(can)", "locked(door)", "light_on")
+UNLOCKED = facts("at_gripper(gripper,pick_bin)", "grasped(can)", "light_on")
+AT_DROP = facts("at_gripper(gripper,drop_bin)", "grasped(can)", "light_on")
+
+
+def locked_ipt() -> object:
+    """The Stretch-IPT of reach_drop at the locked door (``β`` regressed: drop needs the can)."""
+    from cdi_plan.model import State
+    from cdi_rl.cdi.values import StretchIPT
+
+    goal = Goal(facts("at_gripper(gripper,drop_bin)", "grasped(can)"),
+                facts("at_gripper(gripper,pick_bin)"))  # fmt: skip
+    failed = parse_atom("reach_drop(gripper,can,pick_bin,drop_bin)")
+    return StretchIPT(failed, "timeout", State(S_F), None, goal, (), np.zeros(40))
+
+
 def test_a_hypothesis_attempted_too_long_gets_dearer() -> None:
     from cdi_plan.model import State, Transition
     from cdi_plan.planning.result import PlanResult, PlanStatus
-    from cdi_plan.problem import Goal
     from cdi_rl.cdi.experience import Episode
     from cdi_rl.cdi.loop import Loop
-    from cdi_rl.cdi.values import StretchIPT
     from cdi_rl.envs.pickplace.operators import OBJECT_TYPES
     from cdi_rl.envs.pickplace.world import FRAMES
 
-    def facts(*atoms: str) -> frozenset:  # type: ignore[type-arg]
-        return frozenset(parse_atom(a) for a in atoms)
-
-    s_f = facts("at_gripper(gripper,pick_bin)", "grasped(can)", "locked(door)", "light_on")
-    unlocked = facts("at_gripper(gripper,pick_bin)", "grasped(can)", "light_on")
-    at_drop = facts("at_gripper(gripper,drop_bin)", "grasped(can)", "light_on")
-    goal = Goal(facts("at_gripper(gripper,drop_bin)", "grasped(can)"),
-                     facts("at_gripper(gripper,pick_bin)"))  # fmt: skip
-    failed = parse_atom("reach_drop(gripper,can,pick_bin,drop_bin)")
-    ipt = StretchIPT(failed, "timeout", State(s_f), None, goal, (),
-                     np.zeros(40))  # fmt: skip
+    s_f, unlocked, at_drop = S_F, UNLOCKED, AT_DROP
+    ipt = locked_ipt()
     hyp = Atom("reach_drop-if-not-locked-door")
     plan = (parse_atom("not-locked(door)"), hyp)
 
@@ -406,19 +415,10 @@ def test_with_the_goal_machine_a_delegation_moves_the_evaluated_beta() -> None:
     from cdi_plan.planning.result import PlanResult
     from cdi_rl.cdi.experience import Episode
     from cdi_rl.cdi.loop import Loop
-    from cdi_rl.cdi.values import StretchIPT
     from cdi_rl.envs.pickplace.world import FRAMES
 
-    def facts(*atoms: str) -> frozenset:  # type: ignore[type-arg]
-        return frozenset(parse_atom(a) for a in atoms)
-
-    s_f = facts("at_gripper(gripper,pick_bin)", "grasped(can)", "locked(door)", "light_on")
-    unlocked = facts("at_gripper(gripper,pick_bin)", "grasped(can)", "light_on")
-    at_drop = facts("at_gripper(gripper,drop_bin)", "grasped(can)", "light_on")
-    goal = Goal(facts("at_gripper(gripper,drop_bin)", "grasped(can)"),
-                facts("at_gripper(gripper,pick_bin)"))  # fmt: skip
-    ipt = StretchIPT(parse_atom("reach_drop(gripper,can,pick_bin,drop_bin)"), "timeout",
-                     State(s_f), None, goal, (), np.zeros(40))  # fmt: skip
+    s_f, unlocked, at_drop = S_F, UNLOCKED, AT_DROP
+    ipt = locked_ipt()
 
     def planner(domain: object, problem: object) -> PlanResult:
         raise AssertionError("the goal machine plans nothing")

@@ -17,7 +17,7 @@ from gymnasium.wrappers import TimeLimit
 from cdi_plan.exceptions import InputError
 from cdi_rl.envs.pickplace.novelties import Novelty
 from cdi_rl.envs.pickplace.world import PickPlaceWorld
-from cdi_rl.envs.registry import register_world
+from cdi_rl.envs.registry import register_gym_id, register_world
 from cdi_rl.envs.robosuite.controllers import RobosuiteControllers
 from cdi_rl.envs.robosuite.layout import (
     INSTALL_HINT,
@@ -81,9 +81,8 @@ def robosuite_world(novelty: str = "base") -> PickPlaceWorld:
 
 
 register_world("robosuite", make_robosuite, world=robosuite_world, replace=True)
-if ROBOSUITE_GYM_ID not in gym.registry:
-    gym.register(
-        ROBOSUITE_GYM_ID,
-        entry_point="cdi_rl.envs.robosuite.env:RobosuitePickPlaceEnv",
-        max_episode_steps=RobosuiteConfig().max_episode_steps,
-    )
+register_gym_id(
+    ROBOSUITE_GYM_ID,
+    "cdi_rl.envs.robosuite.env:RobosuitePickPlaceEnv",
+    RobosuiteConfig().max_episode_steps,
+)

@@ -9,9 +9,7 @@ the :class:`~cdi_rl.envs.world.World` protocol). Importing it registers the worl
 ``rooms`` (:func:`cdi_rl.envs.make_world`) and as the Gymnasium id ``cdi/Rooms-v0``.
 """
 
-import gymnasium as gym
-
-from cdi_rl.envs.registry import register_world
+from cdi_rl.envs.registry import register_gym_id, register_world
 from cdi_rl.envs.rooms.config import DOORS, ITEMS, PADS, ROBOT, ROOMS, RoomsConfig
 from cdi_rl.envs.rooms.controllers import RoomsControllers
 from cdi_rl.envs.rooms.detector import RoomsDetector
@@ -64,9 +62,4 @@ ROOMS_GYM_ID = "cdi/Rooms-v0"
 """The Gymnasium id of the rooms world (``gym.make(ROOMS_GYM_ID, novelty="locked")``)."""
 
 register_world("rooms", make_rooms, world=RoomsWorld, replace=True)
-if ROOMS_GYM_ID not in gym.registry:
-    gym.register(
-        ROOMS_GYM_ID,
-        entry_point="cdi_rl.envs.rooms.env:RoomsEnv",
-        max_episode_steps=RoomsConfig().max_episode_steps,
-    )
+register_gym_id(ROOMS_GYM_ID, "cdi_rl.envs.rooms.env:RoomsEnv", RoomsConfig().max_episode_steps)

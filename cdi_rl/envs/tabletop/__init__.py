@@ -16,7 +16,7 @@ from cdi_plan.exceptions import InputError
 from cdi_rl.envs.pickplace.layout import WorldConfig
 from cdi_rl.envs.pickplace.novelties import Novelty
 from cdi_rl.envs.pickplace.world import PickPlaceWorld
-from cdi_rl.envs.registry import register_world
+from cdi_rl.envs.registry import register_gym_id, register_world
 from cdi_rl.envs.tabletop.env import TabletopEnv, WorldSnapshot
 
 __all__ = ["GYM_ID", "TabletopEnv", "WorldSnapshot", "make_tabletop", "tabletop_world"]
@@ -51,9 +51,4 @@ def tabletop_world(novelty: str = "base") -> PickPlaceWorld:
 
 
 register_world("tabletop", make_tabletop, world=tabletop_world, replace=True)
-if GYM_ID not in gym.registry:
-    gym.register(
-        GYM_ID,
-        entry_point="cdi_rl.envs.tabletop.env:TabletopEnv",
-        max_episode_steps=WorldConfig().max_episode_steps,
-    )
+register_gym_id(GYM_ID, "cdi_rl.envs.tabletop.env:TabletopEnv", WorldConfig().max_episode_steps)
