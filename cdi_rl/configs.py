@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any, Literal, TypeVar, Union, get_args, get_origin, get_type_hints
 
 from cdi_plan.exceptions import InputError
+from cdi_rl.presets import method_section
 
 __all__ = [
     "METHODS",
@@ -36,9 +37,9 @@ __all__ = [
     "method_rewards",
 ]
 
-Method = Literal["sac", "icm", "prm", "bimodel"]
+Method = Literal["sac", "icm", "prm", "bimodel", "bimodel-paper"]
 """The learning methods: plain SAC, SAC + curiosity, SAC + plan reward machine, both."""
-METHODS: tuple[str, ...] = ("sac", "icm", "prm", "bimodel")
+METHODS: tuple[str, ...] = ("sac", "icm", "prm", "bimodel", "bimodel-paper")
 
 Combine = Literal["paper", "sum", "extrinsic", "intrinsic"]
 Shaping = Literal["none", "machine", "dense"]
@@ -311,27 +312,12 @@ class TrainConfig:
         _check(self.steps > 0, "steps must be positive")
 
 
-_PRESETS: dict[str, dict[str, Any]] = {
-    "sac": {"machine": "goal", "combine": "extrinsic", "curiosity": False, "crm": False,
-            "shaping": "none"},
-    "icm": {"machine": "goal", "combine": "paper", "curiosity": True, "crm": False,
-            "shaping": "none"},
-    "prm": {"machine": "plan", "combine": "extrinsic", "curiosity": False, "crm": True,
-            "shaping": "dense"},
-    "bimodel": {"machine": "plan", "combine": "paper", "curiosity": True, "crm": True,
-                "shaping": "dense"},
-}  # fmt: skip
-
-
 def method_rewards(method: str, overrides: Mapping[str, Any] | None = None) -> RewardsConfig:
     """Return the ``[rewards]`` preset of ``method`` with ``overrides`` applied.
 
     :raises InputError: an unknown method or key.
     """
-    if method not in _PRESETS:
-        raise InputError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
-    data = {**_PRESETS[method], **(overrides or {})}
-    return _build(RewardsConfig, data, "rewards", None)
+    return _build(RewardsConfig, method_section(method, "rewards", overrides), "rewards", None)
 
 
 def config_from_dict(
@@ -340,7 +326,8 @@ def config_from_dict(
     """Build a :class:`TrainConfig` from nested mappings (as TOML gives).
 
     ``overrides`` (``method``, ``steps``, ``seed``, ``novelty``, ``world``; ``None`` values
-    ignored) win over ``data``. The method's reward preset is applied under ``[rewards]``.
+    ignored) win over ``data``. The method's presets are applied under ``[rewards]`` and
+    ``[cdi]`` (:data:`AIDS`); the config's own keys win over them.
 
     :raises InputError: an unknown key or a value of the wrong type, named with its section.
     """
@@ -352,16 +339,14 @@ def config_from_dict(
     top.update({k: v for k, v in overrides.items() if v is not None})
     method = top.get("method", _default("method"))
     built = {k: v for k, v in top.items() if k not in sections}
-    for name in sections - {"rewards"}:
-        if name in top:
-            built[name] = _build(_section_type(name), _table(top[name], name, path), name, path)
-    rewards = _table(top.get("rewards", {}), "rewards", path)
     if method not in METHODS:
         raise InputError(f"unknown method {method!r}; known: {', '.join(METHODS)}", path=path)
-    try:
-        built["rewards"] = method_rewards(method, rewards)
-    except InputError as e:
-        raise e.located(path) from None
+    for name in sections - {"rewards", "cdi"}:
+        if name in top:
+            built[name] = _build(_section_type(name), _table(top[name], name, path), name, path)
+    for name in ("rewards", "cdi"):  # the method's presets, the config's keys over them
+        table = method_section(method, name, _table(top.get(name, {}), name, path))
+        built[name] = _build(_section_type(name), table, name, path)
     return _build(TrainConfig, built, "", path)
 
 

@@ -18,12 +18,14 @@ PACKAGES = ("cdi_plan", "cdi_rl")
 
 STACK = ("ltl", "automata", "rm", "learning", "cdi", "experiments", "cli")
 """The layers of ``cdi_rl``, bottom first: each may import the ones below it."""
-BESIDE = ("configs", "envs")
-"""Parts that import no other part and that the layers from ``learning`` up may import."""
+BESIDE = ("presets", "configs", "envs")
+"""Parts that the layers from ``learning`` up may import; each imports none but ``configs`` the
+``presets``."""
 
 
 def _layers() -> dict[str, frozenset[str]]:
     out = {f"cdi_rl.{b}": frozenset() for b in BESIDE}
+    out["cdi_rl.configs"] = frozenset({"cdi_rl.presets"})
     for i, part in enumerate(STACK):
         below = set(STACK[:i]) | (set(BESIDE) if i >= STACK.index("learning") else set())
         out[f"cdi_rl.{part}"] = frozenset(f"cdi_rl.{b}" for b in below)

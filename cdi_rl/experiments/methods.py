@@ -126,6 +126,7 @@ def _her(spec: RunSpec, out: Path) -> list[Row]:
 
 for _method in (
     Method("bimodel", "bimodel", cdi_method, "CDI: ICM + imagined-plan reward machine"),
+    Method("bimodel-paper", "bimodel-paper", cdi_method, "Algorithm 2 as written: no aid"),
     Method("prm", "prm", cdi_method, "CDI's imagined-plan reward machine, no ICM"),
     Method("icm", "icm", cdi_method, "ICM on the sparse effects reward, no machine"),
     Method("sac", "sac", cdi_method, "plain SAC on the sparse effects reward"),

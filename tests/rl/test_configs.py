@@ -52,7 +52,7 @@ def test_configs_are_frozen() -> None:
 
 
 def test_method_presets() -> None:
-    sac, icm, prm, bim = (method_rewards(m) for m in METHODS)
+    sac, icm, prm, bim = (method_rewards(m) for m in ("sac", "icm", "prm", "bimodel"))
     assert (sac.machine, sac.combine, sac.curiosity, sac.crm, sac.shaping) == (
         "goal", "extrinsic", False, False, "none",
     )  # fmt: skip
@@ -146,3 +146,22 @@ def test_importing_configs_loads_no_torch_and_cdi_rl_loads_no_sb3() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_every_method_preset_sets_every_aid_and_bimodel_paper_turns_them_off() -> None:
+    from cdi_rl.configs import METHODS, CDIConfig, RewardsConfig, config_from_dict
+    from cdi_rl.presets import AIDS, PRESETS
+
+    assert set(PRESETS) == set(METHODS)
+    for method, preset in PRESETS.items():
+        for section, key, _ in AIDS.values():
+            assert key in preset[section], (method, section, key)
+    paper = config_from_dict({"method": "bimodel-paper"})
+    for section, key, off in AIDS.values():
+        assert getattr(getattr(paper, section), key) == off
+    assert paper.rewards.combine == "paper" and paper.rewards.machine == "plan"
+    assert paper.rewards.curiosity
+    tuned = config_from_dict({"method": "bimodel"})
+    assert tuned.cdi == CDIConfig() and tuned.rewards == RewardsConfig()  # the defaults
+    on = config_from_dict({"method": "bimodel-paper", "cdi": {"explore": "landmarks"}})
+    assert on.cdi.explore == "landmarks"  # one aid back: the config's key wins

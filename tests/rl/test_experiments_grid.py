@@ -57,7 +57,7 @@ def test_the_grid_and_each_runs_config(tmp_path: Path) -> None:
 
 def test_every_method_is_registered() -> None:
     assert method_names() == (
-        "bimodel", "prm", "icm", "sac", "her",
+        "bimodel", "bimodel-paper", "prm", "icm", "sac", "her",
         "prm-oracle", "bimodel-oracle", "icm-oracle", "sac-oracle",
     )  # fmt: skip
     assert get_method("her").preset == "sac"
