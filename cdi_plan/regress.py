@@ -14,7 +14,7 @@ from cdi_plan.domain import Domain, Operator, ground
 from cdi_plan.model import Atom
 from cdi_plan.problem import Goal
 
-__all__ = ["ground_effects", "regress"]
+__all__ = ["before", "ground_effects", "regress"]
 
 
 def ground_effects(
@@ -30,6 +30,23 @@ def ground_effects(
     add = frozenset(ground(a, b) for a in op.add)
     delete = frozenset(ground(a, b) for a in op.delete) - add
     return pre, neg, add, delete
+
+
+def before(
+    goal: Goal,
+    pre: frozenset[Atom],
+    neg: frozenset[Atom],
+    add: frozenset[Atom],
+    delete: frozenset[Atom],
+) -> Goal:
+    """Return what must hold before a ground step so that ``goal`` holds after it.
+
+    The step's preconditions (``pre``, ``neg`` false), and what of ``goal`` the step's effects
+    (``add``, ``delete``) do not make so themselves.
+    """
+    positive = (goal.positive - add) | pre
+    negative = (goal.negative - delete) | neg
+    return Goal(frozenset(positive), frozenset(negative - positive))
 
 
 def regress(domain: Domain, failed: Atom, rest: Sequence[Atom], goal: Goal) -> Goal:

@@ -22,6 +22,7 @@ from cdi_plan.model import Atom, State, Transition
 from cdi_plan.planning.protocol import PlanFunction
 from cdi_plan.planning.result import PlanStatus
 from cdi_plan.problem import Goal, Problem
+from cdi_plan.regress import before
 from cdi_rl.cdi.experience import Episode, Experience, Waypoints
 from cdi_rl.cdi.repairs import RepairTests
 from cdi_rl.cdi.values import ImaginedPlan, StretchIPT
@@ -244,10 +245,15 @@ class Loop:
         name = f"{known.name}-if-" + "-and-".join(literal_name(h.literal) for h, _ in confirmed)
         self.repair = replace(first, name=name, precondition=pre, negative_precondition=neg,
                               cost=known.cost)  # fmt: skip
-        self.ipt = replace(self.ipt, goal=Goal(pre, neg))
+        # β before the repair: its preconditions and what the rest of the plan needs that the
+        # repair does not make true (the can still held, the parcel still carried)
+        goal = before(
+            self.ipt.goal, pre, neg, frozenset(self.repair.add), frozenset(self.repair.delete)
+        )
+        self.ipt = replace(self.ipt, goal=goal)
         self.log.append(
-            f"episode {self.episodes}: {name} confirmed: learning to reach its preconditions, "
-            f"{self.ipt.failed.name}'s executor does the rest"
+            f"episode {self.episodes}: {name} confirmed: learning to reach its preconditions "
+            f"and what the rest of the plan needs, {self.ipt.failed.name}'s executor does the rest"
         )
         return True
 
