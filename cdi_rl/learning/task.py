@@ -32,7 +32,8 @@ from cdi_rl.envs.executors import Executor
 from cdi_rl.envs.perception import Perceive, percept
 from cdi_rl.envs.pickplace.operators import BASE_OPERATORS, OBJECT_TYPES, TASK_GOAL
 from cdi_rl.envs.pickplace.oracles import base_plan
-from cdi_rl.envs.pickplace.world import DOMAIN_FILE
+from cdi_rl.envs.pickplace.world import DOMAIN_FILE, PickPlaceWorld
+from cdi_rl.envs.registry import load_world
 from cdi_rl.learning.episodes import EnvTermination, ResetInto, TaskSuccess
 from cdi_rl.learning.rewards import DenseWaypoints
 from cdi_rl.rm.machine import RewardConfig, RewardMachine
@@ -97,25 +98,31 @@ class AdaptationTask:
 def make_task(config: TaskConfig, detector: Detector | None = None) -> AdaptationTask:
     """Run the base plan, take its failure and build the task (see the module docstring).
 
-    :raises InputError: the base plan does not fail in this world, or its oracle does not
-        reach the failed operator's effects.
+    Any pick-and-place simulator (``tabletop``, ``robosuite``): its detector and controllers.
+
+    :raises InputError: a world that is not pick-and-place, the base plan does not fail in this
+        world, or its oracle does not reach the failed operator's effects.
     """
-    det = detector or Detector()
+    world = _pickplace(config)
+    det = detector or world.detector(fluents=True)
     env = make_world(config.world, config.novelty)
-    result = run_plan(env, base_plan(), det, goal=TASK_GOAL, seed=config.failure_seed)
+    ctl = world.controllers
+    result = run_plan(env, base_plan(ctl), det, goal=TASK_GOAL, seed=config.failure_seed)
     failed = result.failed
     if failed is None:
         raise InputError(f"the base plan does not fail under novelty {config.novelty!r}")
     op = BASE_OPERATORS[failed.name]
-    plan = base_plan()
+    plan = base_plan(ctl)
     rest = tuple(ex.action for ex in plan[len(result.results) :] if ex.action is not None)
     goal = regress(read_domain(DOMAIN_FILE), op.action, rest, TASK_GOAL)  # the hybrid agent's β
     done = {r.name for r in result.results if r.success}
-    steps = _imagined_steps(oracle_plan(config.novelty), done, op.action)
+    oracle = oracle_plan(config.novelty, ctl)
+    steps = _imagined_steps(oracle, done, op.action)
     trace = [State(failed.start.facts)]
     for _, cond in steps:
         trace.append(State((trace[-1].facts - cond.negative) | cond.positive))
-    points = _waypoints(env, [c for _, c in steps], det, config.failure_seed)
+    fresh = oracle_plan(config.novelty, ctl)  # its own executors (a policy may keep state)
+    points = _waypoints(env, fresh, [c for _, c in steps], det, config.failure_seed)
     obs, _ = env.reset(options={"snapshot": failed.snapshot})
     return AdaptationTask(
         config=config,
@@ -148,11 +155,24 @@ def _imagined_steps(
     raise InputError("the oracle plan never executes the failed operator")
 
 
-def _waypoints(env: gym.Env[Any, Any], steps: list[Goal], det: Detector, seed: int) -> np.ndarray:
+def _pickplace(config: TaskConfig) -> PickPlaceWorld:
+    """Return the task's world, a pick-and-place one (the oracle task knows its operators)."""
+    world = load_world(config.world, config.novelty)
+    if not isinstance(world, PickPlaceWorld):
+        raise InputError(
+            f"the oracle task (cdi-train, her, the *-oracle methods) is defined for the "
+            f"pick-and-place worlds, not {config.world!r}; cdi-adapt runs in any world"
+        )
+    return world
+
+
+def _waypoints(
+    env: gym.Env[Any, Any], oracle: list[Executor], steps: list[Goal], det: Detector, seed: int
+) -> np.ndarray:
     """Return where the gripper is when the oracle first reaches each step, in order."""
     obs, _ = env.reset(seed=seed)
     points: list[np.ndarray] = []
-    for ex in oracle_plan(getattr(env.unwrapped, "novelty_name", "base")):
+    for ex in oracle:
         for _ in range(ex.budget):
             if len(points) < len(steps) and steps[len(points)](det(obs)):
                 points.append(np.asarray(obs[list(GRIPPER)], dtype=np.float64))
@@ -192,7 +212,7 @@ def make_task_env(
 
     :param record: where to write the symbolic transitions experienced (JSON lines).
     """
-    det = detector or Detector()
+    det = detector or _pickplace(task.config).detector(fluents=True)
     env: gym.Env[Any, Any] = make_world(task.config.world, task.config.novelty).unwrapped
     if record is not None:
         env = TransitionRecorder(

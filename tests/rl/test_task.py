@@ -21,3 +21,12 @@ def test_the_dark_task_needs_what_pick_needs() -> None:
     assert task.failed == "reach_pick"
     assert parse_atom("at(can,pick_bin)") in task.goal.positive
     assert parse_atom("grasped(can)") in task.goal.negative
+
+
+def test_the_oracle_task_is_for_pick_and_place_worlds() -> None:
+    import pytest
+
+    from cdi_plan.exceptions import InputError
+
+    with pytest.raises(InputError, match="pick-and-place"):
+        make_task(TaskConfig(world="rooms", novelty="locked"))

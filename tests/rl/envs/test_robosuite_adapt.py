@@ -45,3 +45,13 @@ def test_the_whole_loop_runs_on_robosuite(novelty: str, tmp_path: Path) -> None:
     info = json.loads((tmp_path / "cdi-0" / "discovery.json").read_text())
     assert info["failed"].startswith(f"({FAILS[novelty]} ")
     assert (tmp_path / "cdi-0" / "imaginary.pddl").stat().st_size > 0
+
+
+def test_the_oracle_task_builds_on_robosuite() -> None:
+    from cdi_plan.model import parse_atom
+    from cdi_rl.configs import TaskConfig
+    from cdi_rl.learning.task import make_task
+
+    task = make_task(TaskConfig(world="robosuite", novelty="elevated"))
+    assert task.failed == "reach_drop" and parse_atom("grasped(can)") in task.goal.positive
+    assert task.waypoints.shape[1] == 3
