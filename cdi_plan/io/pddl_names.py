@@ -67,6 +67,8 @@ class NameMap:
             return table[name]
         if kind == "type" and name == OBJECT:
             return self.root
+        if kind == "function" and name == TOTAL_COST:
+            return TOTAL_COST  # the action-costs fluent keeps its name: problems set it
         used = self._used["variable" if kind == "variable" else ""]
         base = _sanitise(name)
         if base in _RESERVED and kind != "variable":

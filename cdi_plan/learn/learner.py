@@ -19,17 +19,20 @@ from dataclasses import dataclass, replace
 from fractions import Fraction
 from typing import Literal
 
-from cdi_plan.domain import OBJECT, Domain, Operator
+from cdi_plan.domain import OBJECT, Domain, Operator, Signature
 from cdi_plan.exceptions import InputError
 from cdi_plan.learn.accumulators import Accumulator
 from cdi_plan.learn.codec import AtomIndex
 from cdi_plan.learn.constraints import constrain
+from cdi_plan.learn.context import Context, equality_condition, is_equality
+from cdi_plan.learn.evidence import Evidence
 from cdi_plan.learn.lifting import CanonicalEffect, canonical_effect, numeric_changes
 from cdi_plan.learn.naming import effect_names, readable_variables
-from cdi_plan.learn.numeric_model import Evidence, NumericModel, numeric_model
+from cdi_plan.learn.numeric_rows import NumericModel
 from cdi_plan.learn.report import LearningReport, OperatorReport
+from cdi_plan.learn.shared import SharedObjects, SharedPreconditions
 from cdi_plan.learn.vocabulary import Vocabulary
-from cdi_plan.model import Atom, Transition
+from cdi_plan.model import Atom, Transition, is_variable
 
 __all__ = ["LearnerConfig", "Mode", "OperatorLearner"]
 
@@ -61,6 +64,21 @@ class LearnerConfig:
     seen only with nothing held gets ``(not (grasped can))``. Positive preconditions and
     effects stay over the parameters (an atom that merely held throughout the data, like
     ``(locked door)`` before any unlocking, is no requirement)."""
+    context_depth: int = 2
+    """In effects mode, look for context parameters (the agent, the place, the tool) among the
+    objects at most this many atoms away from the effect's objects (0: none); see
+    :mod:`cdi_plan.learn.context`."""
+    constants: bool = True
+    """Let positive preconditions name objects present in every training problem under the
+    same name and type (childsnack's ``(at ?t kitchen)``), as domain constants; see
+    :mod:`cdi_plan.learn.shared`. Objects changed by an effect without being an argument are
+    constants either way."""
+    unseen_bounds: Literal["open", "hull"] = "open"
+    """A fluent an operator can push forever (it does not delete its own preconditions, and
+    every observed effect moved the fluent the same way) with no bound the data shows:
+    ``open`` leaves it unbounded (a test problem may need more than the walks reached);
+    ``hull`` bounds it at the farthest value observed (sound on the data, a finite state
+    space)."""
 
 
 class OperatorLearner:
@@ -73,6 +91,8 @@ class OperatorLearner:
         self._precondition_objects: set[str] = set()  # shared with accumulators
         self._action_arities: dict[str, int] = {}
         self._index = AtomIndex()
+        self._shared = SharedObjects(self.vocabulary.object_types)
+        self._changed: set[str] = set()  # predicates some transition changes
         self._evidence = Evidence()
         self._numeric_cache: dict[int, tuple[tuple[object, ...], NumericModel]] = {}
         self._labelled: dict[str, Accumulator] = {}
@@ -93,6 +113,7 @@ class OperatorLearner:
         """Record object types (``{"can": "object", "table": "location"}``)."""
         self._domain = None
         self.vocabulary.declare_objects(objects)
+        self._shared.declare(objects)
         if self.config.precondition_objects and not set(objects) <= self._precondition_objects:
             self._precondition_objects.update(objects)
             for acc in self._accumulators():
@@ -123,6 +144,11 @@ class OperatorLearner:
             self._add_effects(t)
 
     def _observe_states(self, t: Transition) -> None:
+        if t.success:
+            changed = self._changed
+            for atom in t.state.facts ^ t.next_state.facts:
+                if atom.name not in changed:
+                    changed.add(atom.name)
         fresh: dict[str, int] = {}
         for s in (t.state, t.next_state):
             for atom in self.vocabulary.observe(s):
@@ -132,6 +158,12 @@ class OperatorLearner:
                 for acc in self._accumulators():
                     acc.seed_negative(fresh)
             self._arities.update(fresh)
+        if self.config.constants:
+            version = self._shared.version
+            self._shared.observe(t.episode, t.state, t.next_state)
+            if version != self._shared.version:
+                for acc in self._accumulators():
+                    acc.replay_shared()
 
     def _add_failure(self, t: Transition) -> None:
         if t.action is None:
@@ -186,6 +218,8 @@ class OperatorLearner:
         acc = self._effects.get(effect)
         if acc is None:
             acc = self._new("", len(order))
+            if self.config.context_depth > 0:
+                acc.context = Context(len(order), depth=self.config.context_depth)
             self._effects[effect] = acc
         acc.observe(order, t.state, t.next_state, t.cost)
         self._evidence.observe(t, id(acc), order)
@@ -199,6 +233,9 @@ class OperatorLearner:
             negative=self.config.negative_preconditions and not all_constants,
             all_constants=all_constants,
             precondition_objects=self._precondition_objects,
+            shared=SharedPreconditions(self._shared)
+            if self.config.constants and not all_constants
+            else None,
         )
 
     def _accumulators(self) -> list[Accumulator]:
@@ -216,8 +253,8 @@ class OperatorLearner:
         ops = self._operators()
         domain = Domain(
             self.config.domain_name,
-            predicates=self.vocabulary.predicates(),
-            functions=self.vocabulary.functions(),
+            predicates=_untyped(self.vocabulary.predicates()),
+            functions=_untyped(self.vocabulary.functions()),
             operators=tuple(op for op, _ in ops),
         )
         for action in sorted(self._failures):
@@ -274,9 +311,18 @@ class OperatorLearner:
         self, name: str, acc: Accumulator, signatures: Mapping[str, tuple[str, ...]]
     ) -> Operator:
         types = [self.vocabulary.join(objs) for objs in acc.param_objects]
+        context: set[Atom] = set()
+        own = acc.precondition()
+        if acc.context is not None:
+            variables, context = acc.context.preconditions(self._changed.__contains__, own)
+            types += [self.vocabulary.join(acc.context.objects[v]) for v in variables]
+            position = {v: f"?{acc.arity + i}" for i, v in enumerate(variables)}
+            context = {_rename(a, position) for a in context}
         rename = readable_variables(types)
         params = tuple((rename[f"?{i}"], t) for i, t in enumerate(types))
-        pre = {_rename(a, rename) for a in acc.precondition()}
+        equal = tuple(equality_condition(a).substitute(rename) for a in context if is_equality(a))
+        context = {a for a in context if not is_equality(a)}
+        pre = {_rename(a, rename) for a in self._one_orientation(own | context)}
         add, delete = acc.effects()
         neg = {
             _rename(a, rename)
@@ -292,9 +338,27 @@ class OperatorLearner:
             frozenset(_rename(a, rename) for a in add),
             frozenset(_rename(a, rename) for a in delete),
             acc.costs.minimum,
-            numeric_precondition=tuple(c.substitute(rename) for c in numeric.conditions),
+            numeric_precondition=tuple(c.substitute(rename) for c in numeric.conditions) + equal,
             numeric_effect=tuple(e.substitute(rename) for e in numeric.effects),
         )
+
+    def _one_orientation(self, atoms: frozenset[Atom] | set[Atom]) -> set[Atom]:
+        """Drop ``(p ?b ?a)`` next to ``(p ?a ?b)`` when ``p`` is static and symmetric.
+
+        A relation no transition changes and every observed state holds both ways round
+        (``(connected ?from ?to)``, ``(not-eq ?to ?from)``) says the same in either
+        orientation: the one in the parameters' order is kept.
+        """
+        out = set(atoms)
+        for atom in atoms:
+            name, args = atom.name, atom.args
+            if len(args) != 2 or name in self._changed or name in self.vocabulary.asymmetric:
+                continue
+            a, b = args
+            if is_variable(a) and is_variable(b) and int(a[1:]) > int(b[1:]):
+                if Atom(name, (b, a)) in out:
+                    out.discard(atom)
+        return out
 
     def _numeric(self, acc: Accumulator) -> NumericModel:
         """Return the (cached) numeric model of an accumulator."""
@@ -303,12 +367,17 @@ class OperatorLearner:
         cached = self._numeric_cache.get(id(acc))
         if cached is not None and cached[0] == key:
             return cached[1]
+        if not acc.numeric.count:
+            return NumericModel()
+        from cdi_plan.learn.numeric_model import numeric_model  # numpy: numeric data only
+
         model = numeric_model(
             acc,
             self._evidence,
             action,
             safe=self.config.numeric_preconditions == "safe",
             min_evidence=self.config.min_evidence,
+            unseen=self.config.unseen_bounds,
         )
         self._numeric_cache[id(acc)] = (key, model)
         return model
@@ -372,6 +441,17 @@ def _check_defined(t: Transition) -> None:
                 f"{fluent} is defined before {t.action} but undefined after: a numeric effect "
                 "cannot undefine a fluent; give its value in 'next_state'"
             )
+
+
+def _untyped(signatures: tuple[Signature, ...]) -> tuple[Signature, ...]:
+    """Return the signatures with every argument of the root type.
+
+    The types an argument position held in the data are no bound on the problems to come:
+    barman's walks only ever put ingredients in shots, and a test goal
+    ``(contains shot2 cocktail1)`` would not even parse with ``(contains ?s - shot
+    ?i - ingredient)``. The operators' parameters keep their types.
+    """
+    return tuple(Signature(s.name, (OBJECT,) * s.arity) for s in signatures)
 
 
 def _source(acc: Accumulator, labelled: dict[str, Accumulator]) -> str:

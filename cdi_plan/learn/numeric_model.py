@@ -1,22 +1,20 @@
 """The numeric part of a learned operator: effects fitted exactly, preconditions with evidence.
 
-:class:`Evidence` is what the whole data says beyond one operator's own observations: which
-fluent symbols some action changes (the others are static), a sample of observed states, and the
-states where each action failed. :func:`numeric_model` turns one operator's rows and that
-evidence into numeric preconditions, numeric effects and notes for the report.
+:func:`numeric_model` turns one operator's rows and the data-wide
+:class:`~cdi_plan.learn.evidence.Evidence` into numeric preconditions, numeric effects and notes
+for the report. It imports numpy: the learner imports this module only for numeric data.
 """
 
 from __future__ import annotations
 
-import random
-from collections.abc import Collection, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Callable
 from fractions import Fraction
 
 import numpy as np
 
 from cdi_plan.learn.accumulators import Accumulator
-from cdi_plan.learn.numeric import Grounded, changed_fluents, choose_conditions, common_features
+from cdi_plan.learn.evidence import Evidence
+from cdi_plan.learn.numeric import Grounded, choose_conditions
 from cdi_plan.learn.numeric_fit import (
     feature_matrix,
     fit_effect,
@@ -24,219 +22,11 @@ from cdi_plan.learn.numeric_fit import (
     monomial_matrix,
     monomials,
 )
-from cdi_plan.model import Atom, FluentMap, State, Transition, is_variable
-from cdi_plan.numeric import Monomial, NumericCondition, NumericEffect
+from cdi_plan.learn.numeric_rows import NumericModel, changed_fluents, common_features
+from cdi_plan.model import Atom
+from cdi_plan.numeric import Expr, Monomial, NumericCondition, NumericEffect
 
-__all__ = ["Evidence", "NumericModel", "numeric_model"]
-
-_Index = Mapping[str, Collection[tuple[str, ...]]]
-"""Atom arguments by name: a list for facts, a dict (arguments to float value) for fluents."""
-_NONE: dict[tuple[str, ...], float] = {}
-
-
-@dataclass(slots=True)
-class _Sample:
-    """A sampled pre-state with the operator (accumulator id) and grounding executed there."""
-
-    state: State
-    operator: int
-    args: tuple[str, ...]
-    _facts: _Index | None = None
-    _fluents: dict[str, dict[tuple[str, ...], float]] | None = None
-
-    def indexes(self) -> tuple[_Index, dict[str, dict[tuple[str, ...], float]]]:
-        """Return the facts and the float fluent values by name (built once, when first asked)."""
-        if self._facts is None or self._fluents is None:
-            facts: dict[str, list[tuple[str, ...]]] = {}
-            for a in self.state.facts:
-                facts.setdefault(a.name, []).append(a.args)
-            fluents: dict[str, dict[tuple[str, ...], float]] = {}
-            for f, v in self.state.fluents.items():
-                fluents.setdefault(f.name, {})[f.args] = float(v)
-            self._facts, self._fluents = facts, fluents
-        return self._facts, self._fluents
-
-
-@dataclass(slots=True)
-class Evidence:
-    """Data-wide facts used to decide which numeric bounds matter.
-
-    :ivar pool_size: how many distinct observed pre-states to keep (a uniform sample), each with
-        the operator and grounding executed there.
-    """
-
-    pool_size: int = 500
-    dynamic: set[str] = field(default_factory=set)
-    decreased: set[str] = field(default_factory=set)
-    pool: list[_Sample] = field(default_factory=list)
-    failures: dict[str, list[tuple[tuple[str, ...], State]]] = field(default_factory=dict)
-    seen: int = 0
-    _rng: random.Random = field(default_factory=lambda: random.Random(0))
-
-    @property
-    def version(self) -> tuple[int, int, int]:
-        """Return a value that changes whenever the evidence does."""
-        return len(self.dynamic), self.seen, sum(len(v) for v in self.failures.values())
-
-    def observe(self, t: Transition, operator: int, args: tuple[str, ...]) -> None:
-        """Record which fluents changed, and sample the pre-state with what was executed.
-
-        :param operator: an id of the operator (accumulator) the transition was learned by.
-        """
-        pre, post = t.state.fluents, t.next_state.fluents
-        if not pre and not post:
-            return
-        if pre != post:
-            self._changes(pre, post)
-        self.seen += 1
-        if len(self.pool) < self.pool_size:
-            self.pool.append(_Sample(t.state, operator, args))
-            return
-        j = self._rng.randrange(self.seen)
-        if j < self.pool_size:
-            self.pool[j] = _Sample(t.state, operator, args)
-
-    def _changes(self, pre: FluentMap, post: FluentMap) -> None:
-        """Record the names of the fluents that differ between ``pre`` and ``post``."""
-        dynamic, decreased = self.dynamic, self.decreased
-        known = 0
-        for f, after in post.items():
-            before = pre.get(f)
-            if before is not None:
-                known += 1
-            if before != after and f.name not in decreased:
-                dynamic.add(f.name)
-                if before is None or after < before or f.arity:
-                    decreased.add(f.name)
-        if known != len(pre):  # fluents that became unknown
-            gone = {f.name for f in pre.keys() - post.keys()}
-            dynamic |= gone
-            decreased |= gone
-
-    def is_accumulator(self, name: str) -> bool:
-        """Return whether ``name`` is nullary and only ever increased.
-
-        Such a fluent is a metric like ``total-cost``: a bound on it would only record how long
-        the data ran.
-        """
-        return name in self.dynamic and name not in self.decreased
-
-    def failure(self, action: Atom, state: State) -> None:
-        """Record a failed execution (at most 1,000 per action name are kept)."""
-        kept = self.failures.setdefault(action.name, [])
-        if len(kept) < 1000:
-            kept.append((action.args, state))
-
-    def groundings(self, acc: Accumulator, features: list[Atom]) -> tuple[np.ndarray, list[bool]]:
-        """Return the values of ``features`` at every sampled grounding, and which were executed.
-
-        A grounding is a sampled state with a binding of all the operator's parameters that
-        satisfies its boolean preconditions and makes every feature known.
-        """
-        pre = sorted(acc.precondition())
-        order = [f"?{i}" for i in range(acc.arity)]
-        variables = set(order)
-        covered = {t for a in pre for t in a.args if is_variable(t)}
-        binders = []  # the fewest features that bind the parameters the preconditions leave free
-        for f in features:
-            free = {t for t in f.args if is_variable(t)} - covered
-            if free:
-                binders.append(f)
-                covered |= free
-        target, arity = id(acc), len(variables)
-        values: list[list[float]] = []
-        executed: list[bool] = []
-        for sample in self.pool:
-            facts, fluents = sample.indexes()
-            mine = sample.operator == target
-            columns = [(fluents.get(f.name, _NONE), f.args) for f in features]
-            for binding in _bindings(pre, facts, {}):
-                for full in _bindings(binders, fluents, binding):
-                    if len(full) != arity:
-                        continue
-                    get = full.get
-                    row = []
-                    for column, fargs in columns:
-                        v = column.get(tuple(map(get, fargs, fargs)))
-                        if v is None:
-                            break
-                        row.append(v)
-                    else:
-                        values.append(row)
-                        executed.append(mine and sample.args == tuple(map(get, order)))
-        return np.array(values, dtype=float).reshape(len(values), len(features)), executed
-
-    def failed_values(
-        self, acc: Accumulator, action: str | None, features: list[Atom]
-    ) -> list[dict[Atom, Fraction]]:
-        """Return the feature values of the failures of ``action``.
-
-        Only failures where the boolean preconditions held count: numeric ones must explain them.
-        """
-        out = []
-        for args, state in self.failures.get(action, []) if action else []:
-            binding = {f"?{i}": o for i, o in enumerate(args)}
-            if not _boolean_holds(acc.precondition(), binding, state):
-                continue
-            row = {f: state.fluents.get(_ground(f, binding)) for f in features}
-            if all(v is not None for v in row.values()):
-                out.append({f: Fraction(v) for f, v in row.items() if v is not None})
-        return out
-
-
-def _ground(atom: Atom, binding: dict[str, str]) -> Atom:
-    return Atom(atom.name, tuple(binding.get(t, t) for t in atom.args))
-
-
-def _bindings(patterns: list[Atom], index: _Index, partial: dict[str, str]) -> list[dict[str, str]]:
-    """Return every extension of ``partial`` that makes all ``patterns`` match atoms of ``index``.
-
-    The extensions come in the order of a depth-first search (pattern by pattern, atoms in index
-    order), built breadth-first.
-    """
-    frontier = [partial]
-    for head in patterns:
-        terms, width = head.args, len(head.args)
-        candidates = [args for args in index.get(head.name, ()) if len(args) == width]
-        extended = []
-        for base in frontier:
-            for args in candidates:
-                binding = base
-                for term, obj in zip(terms, args, strict=True):
-                    if term[0] != "?":
-                        if term != obj:
-                            break
-                        continue
-                    bound = binding.get(term)
-                    if bound is None:
-                        if binding is base:
-                            binding = dict(base)
-                        binding[term] = obj
-                    elif bound != obj:
-                        break
-                else:
-                    extended.append(binding)
-        if not extended:
-            return []
-        frontier = extended
-    return frontier
-
-
-def _boolean_holds(pre: frozenset[Atom], binding: dict[str, str], state: State) -> bool:
-    for atom in pre:
-        if all(not is_variable(t) or t in binding for t in atom.args):
-            if Atom(atom.name, tuple(binding.get(t, t) for t in atom.args)) not in state.facts:
-                return False
-    return True
-
-
-@dataclass(frozen=True, slots=True)
-class NumericModel:
-    """Numeric preconditions and effects of one operator (internal variables ``?0, ?1, ...``)."""
-
-    conditions: tuple[NumericCondition, ...] = ()
-    effects: tuple[NumericEffect, ...] = ()
-    notes: tuple[str, ...] = ()
+__all__ = ["NumericModel", "numeric_model"]
 
 
 def numeric_model(
@@ -246,8 +36,13 @@ def numeric_model(
     *,
     safe: bool = False,
     min_evidence: float = 3.0,
+    unseen: str = "open",
 ) -> NumericModel:
-    """Fit the numeric effects and choose the numeric preconditions of one operator."""
+    """Fit the numeric effects and choose the numeric preconditions of one operator.
+
+    :param unseen: ``hull`` closes the bounds the data never showed (:func:`_hulls`); ``open``
+        leaves them open.
+    """
     rows = acc.numeric.lifted(frozenset(acc.constants))
     if not rows:
         return NumericModel()
@@ -277,8 +72,81 @@ def numeric_model(
         min_evidence=min_evidence,
         base=base,
         changes=set(changed).__contains__,
+        consumed=frozenset(m for e in effects for m, _ in e.expr.terms if len(m) > 1),
+        related=_relation(evidence, effects),
     )
+    if unseen == "hull" and not safe:
+        conditions += _hulls(acc, rows, effects, conditions)
     return NumericModel(conditions, tuple(effects), tuple(notes))
+
+
+def _hulls(
+    acc: Accumulator,
+    rows: list[tuple[dict[Atom, Fraction], dict[Atom, Fraction]]],
+    effects: list[NumericEffect],
+    conditions: tuple[NumericCondition, ...],
+) -> tuple[NumericCondition, ...]:
+    """Return the safe hull of each fluent the operator can push without limit.
+
+    An operator that does not delete its own preconditions can be applied again and again; if
+    one of its effects always moved a fluent the same way (``increase rate 1``) and no chosen
+    guard bounds it that way, a planner can push it forever (fo-counters' ``increase_rate``
+    has ``rate + 1 <= 10``, a bound no walk of 50 steps reaches). The hull bounds it at the
+    farthest value observed before the operator: sound on the data, and the state space
+    becomes finite. (The price: a test problem that needs more than the data showed is
+    unsolvable; ``open``, the default, leaves such bounds open.)
+    """
+    _, delete = acc.effects()
+    if delete & acc.precondition():
+        return ()
+    out = []
+    for effect in effects:
+        f = effect.fluent
+        if effect.kind == "assign" or f.name == "total-cost":
+            continue
+        deltas = [post[f] - pre[f] for pre, post in rows if f in pre and f in post]
+        up = all(d > 0 for d in deltas)
+        if not deltas or not (up or all(d < 0 for d in deltas)):
+            continue
+        if any(_bounds(c, f, up) for c in conditions):
+            continue
+        values = [pre[f] for pre, _ in rows if f in pre]
+        edge = max(values) if up else min(values)
+        expr = Expr.of([((f,), 1), ((), -edge)])
+        out.append(NumericCondition(expr, "<=" if up else ">="))
+    return tuple(out)
+
+
+def _bounds(cond: NumericCondition, f: Atom, up: bool) -> bool:
+    """Return whether ``cond`` limits ``f`` from above (``up``) or below."""
+    coef = sum((c for m, c in cond.expr.terms if m == (f,)), Fraction(0))
+    if coef == 0:
+        return False
+    if cond.op == "=":
+        return True
+    upper = (cond.op in ("<=", "<")) == (coef > 0)
+    return upper == up
+
+
+def _relation(evidence: Evidence, effects: list[NumericEffect]) -> Callable[[Atom, Atom], bool]:
+    """Return whether two fluents are tied by the dynamics.
+
+    They are when they are of one function, when some transition changed both, or when one of
+    this operator's effects on one is an expression of the other (``increase value rate``).
+    """
+    pairs = set(evidence.together)
+    for e in effects:
+        for f in e.expr.fluents():
+            pairs.add(_pair(e.fluent.name, f.name))
+
+    def related(a: Atom, b: Atom) -> bool:
+        return a.name == b.name or _pair(a.name, b.name) in pairs
+
+    return related
+
+
+def _pair(a: str, b: str) -> tuple[str, str]:
+    return (a, b) if a <= b else (b, a)
 
 
 def _grounded(

@@ -149,7 +149,7 @@ def test_importing_configs_loads_no_torch_and_cdi_rl_loads_no_sb3() -> None:
 
 
 def test_every_method_preset_sets_every_aid_and_bimodel_paper_turns_them_off() -> None:
-    from cdi_rl.configs import METHODS, CDIConfig, RewardsConfig, config_from_dict
+    from cdi_rl.configs import CDIConfig, RewardsConfig, config_from_dict
     from cdi_rl.presets import AIDS, PRESETS
 
     assert set(PRESETS) == set(METHODS)
