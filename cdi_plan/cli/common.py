@@ -39,7 +39,7 @@ from typing import IO, TYPE_CHECKING, Any, NoReturn, TypeVar
 import click
 
 from cdi_plan.exceptions import CdiError, InputError
-from cdi_plan.io.files import output_target
+from cdi_plan.io.files import output_target, write_text_atomic
 
 __all__ = [
     "BAD_INPUT",
@@ -59,6 +59,7 @@ __all__ = [
     "progress",
     "progress_bar",
     "progress_option",
+    "write_output",
 ]
 
 OK = 0
@@ -276,6 +277,14 @@ def check_outputs(outputs: Mapping[str, str | None], inputs: Iterable[str] = ())
                 raise Failure(
                     f"{path}: {option} is the input {source}: writing it would destroy the input"
                 )
+
+
+def write_output(path: str, text: str) -> None:
+    """Write ``text`` to the output ``path`` atomically, ``-`` meaning standard output."""
+    if path == "-":
+        click.echo(text, nl=False)
+    else:
+        write_text_atomic(path, text)
 
 
 def _identity(path: str) -> tuple[int, int] | None:

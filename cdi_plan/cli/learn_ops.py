@@ -21,6 +21,7 @@ from cdi_plan.cli.common import (
     open_input,
     progress_bar,
     progress_option,
+    write_output,
 )
 from cdi_plan.exceptions import InputError
 
@@ -116,23 +117,14 @@ def main(
     text = domain_to_text(learner.domain(), names)
     summary = learner.report().to_json()
     summary["renamed"] = names.renamed()
-    _write(output, text)
+    write_output(output, text)
     if report is not None:
-        _write(report, json.dumps(summary, indent=2) + "\n")
+        write_output(report, json.dumps(summary, indent=2) + "\n")
     if output != "-":
         ops = len(summary["operators"])
         click.echo(
             f"cdi-learn-ops: {output}: {ops} operator(s) from {count} transition(s)", err=True
         )
-
-
-def _write(path: str, text: str) -> None:
-    from cdi_plan.io.files import write_text_atomic
-
-    if path == "-":
-        click.echo(text, nl=False)
-    else:
-        write_text_atomic(path, text)
 
 
 def _lines(stream: IO[bytes], show: bool) -> Iterator[bytes]:

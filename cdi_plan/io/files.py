@@ -28,7 +28,14 @@ from typing import TextIO
 
 from cdi_plan.exceptions import InputError
 
-__all__ = ["atomic_output", "cache_dir", "output_target", "write_text_atomic"]
+__all__ = [
+    "atomic_output",
+    "cache_dir",
+    "output_target",
+    "read_utf8",
+    "sync",
+    "write_text_atomic",
+]
 
 _KINDS = (
     (stat.S_ISDIR, "is a folder"),
@@ -105,7 +112,7 @@ def atomic_output(path: str | os.PathLike[str]) -> Iterator[TextIO]:
             _finish(stream, temp, str(path))
     finally:
         temp.discard()
-    _sync_folder(target.parent)
+    sync(target.parent)
 
 
 def _finish(stream: TextIO, temp: _Temporary, path: str) -> None:
@@ -235,10 +242,10 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def _sync_folder(folder: Path) -> None:
-    """Flush the folder's entry of the renamed file to disk (where the system allows it)."""
+def sync(path: str | os.PathLike[str]) -> None:
+    """Flush a file, or a folder's entries (a renamed file's), to disk where the system can."""
     try:
-        fd = os.open(folder, os.O_RDONLY)
+        fd = os.open(path, os.O_RDONLY)
     except OSError:
         return
     try:
@@ -247,6 +254,30 @@ def _sync_folder(folder: Path) -> None:
         pass
     finally:
         os.close(fd)
+
+
+def read_utf8(path: str | os.PathLike[str]) -> str:
+    """Return the text of a UTF-8 file, a byte-order mark skipped (a reader's first step).
+
+    :raises InputError: the file cannot be read (the system's reason), or holds a byte that is
+        not UTF-8 (its line and column, counted in bytes, are those of the error).
+    """
+    try:
+        data = Path(path).read_bytes()
+    except OSError as e:
+        raise InputError(f"cannot read the file: {e.strerror or e}", str(path)) from None
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        line = data.count(b"\n", 0, e.start) + 1
+        column = e.start - (data.rfind(b"\n", 0, e.start) + 1) + 1
+        byte = data[e.start : e.start + 1].hex()
+        raise InputError(
+            f"not UTF-8 text: byte 0x{byte} ({e.reason}); save the file as UTF-8",
+            str(path),
+            line,
+            column,
+        ) from None
 
 
 def cache_dir() -> str | None:
