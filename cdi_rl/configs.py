@@ -12,6 +12,8 @@ is cheap.
 from __future__ import annotations
 
 import dataclasses
+import math
+import re
 import types
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, is_dataclass
@@ -19,6 +21,7 @@ from pathlib import Path
 from typing import Any, Literal, TypeVar, Union, get_args, get_origin, get_type_hints
 
 from cdi_plan.exceptions import InputError
+from cdi_plan.io.toml import key_line, read_toml
 
 __all__ = [
     "METHODS",
@@ -72,6 +75,8 @@ class ICMConfig:
     def __post_init__(self) -> None:
         _check(0.0 <= self.beta <= 1.0, "icm.beta must lie in [0, 1]")
         _check(self.feature_dim > 0, "icm.feature_dim must be positive")
+        _check(min(self.encoder_hidden + self.model_hidden, default=1) > 0,
+               "icm.encoder_hidden and icm.model_hidden: layer sizes must be positive")  # fmt: skip
         _check(self.learning_rate > 0, "icm.learning_rate must be positive")
         _check(self.eta >= 0 and self.clip >= 0, "icm.eta and icm.clip may not be negative")
         _check(self.update_every >= 1, "icm.update_every must be at least 1")
@@ -108,8 +113,17 @@ class SACConfig:
     thread is ~30x faster than two on a loaded 2-core machine for these small nets."""
 
     def __post_init__(self) -> None:
-        _check(self.batch_size > 0 and self.buffer_size > 0, "sac sizes must be positive")
+        _check(self.learning_rate > 0, "sac.learning_rate must be positive")
+        _check(self.batch_size > 0, "sac.batch_size must be positive")
+        _check(self.buffer_size > 0, "sac.buffer_size must be positive")
+        _check(self.learning_starts >= 0, "sac.learning_starts may not be negative")
+        _check(0 < self.tau <= 1, "sac.tau must lie in (0, 1]")
         _check(0 < self.gamma <= 1, "sac.gamma must lie in (0, 1]")
+        _check(self.train_freq >= 1, "sac.train_freq must be at least 1")
+        _check(self.gradient_steps >= 1 or self.gradient_steps == -1,
+               "sac.gradient_steps must be at least 1 (-1: as many as the env steps)")  # fmt: skip
+        _check(_entropy_ok(self.ent_coef), "sac.ent_coef must be 'auto', 'auto_X' or X, X > 0")
+        _check(min(self.net_arch, default=1) > 0, "sac.net_arch: layer sizes must be positive")
         _check(self.torch_threads >= 0, "sac.torch_threads may not be negative")
 
 
@@ -168,6 +182,9 @@ class RewardsConfig:
             f"rewards.combine = {self.combine!r} needs rewards.curiosity = true",
         )
 
+
+MAX_SEED = 2**32 - 1
+"""The largest seed (NumPy's limit, which SB3 seeds)."""
 
 POOL_TRIES = 10
 """Reset seeds tried per failure state wanted (``cdi_rl.cdi.failures.TRIES``)."""
@@ -309,6 +326,7 @@ class TrainConfig:
     def __post_init__(self) -> None:
         _check(self.method in METHODS, f"method must be one of {', '.join(METHODS)}")
         _check(self.steps > 0, "steps must be positive")
+        _check(0 <= self.seed <= MAX_SEED, f"'seed' must lie in [0, {MAX_SEED}], not {self.seed}")
 
 
 _PRESETS: dict[str, dict[str, Any]] = {
@@ -368,29 +386,14 @@ def config_from_dict(
 def load_config(path: str | Path, **overrides: Any) -> TrainConfig:
     """Read a TOML file into a :class:`TrainConfig` (see :func:`config_from_dict`).
 
-    :raises InputError: the file is missing, not TOML, or has an unknown key.
+    :raises InputError: the file is missing, not UTF-8, not TOML, or has an unknown key or a
+        bad value.
     """
-    tomllib = toml_module()
-    p = Path(path)
+    data, text = read_toml(path)
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except OSError as e:
-        raise InputError(f"cannot read config: {e.strerror}", path=str(p)) from e
-    except tomllib.TOMLDecodeError as e:
-        raise InputError(f"not valid TOML: {e}", path=str(p)) from e
-    return config_from_dict(data, path=str(p), **overrides)
-
-
-def toml_module() -> Any:
-    """Return the TOML reader: ``tomllib``, or ``tomli`` on Python 3.10."""
-    try:
-        import tomllib
-    except ImportError:  # Python 3.10
-        try:
-            import tomli as tomllib  # type: ignore[no-redef,unused-ignore]
-        except ImportError as e:
-            raise ImportError("reading TOML on Python 3.10 needs tomli: pip install tomli") from e
-    return tomllib
+        return config_from_dict(data, path=str(path), **overrides)
+    except InputError as e:
+        raise e.located(str(path), key_line(text, e.message)) from None
 
 
 def config_to_dict(config: Any) -> dict[str, Any]:
@@ -468,11 +471,21 @@ def _coerce(value: Any, hint: Any, name: str, path: str | None) -> Any:
 
 def _scalar(value: Any, hint: Any, name: str, path: str | None) -> Any:
     if hint is float and isinstance(value, (int, float)) and not isinstance(value, bool):
+        if not math.isfinite(value):
+            raise InputError(f"'{name}' must be a finite number, not {value!r}", path=path)
         return float(value)
     if hint in (int, str, bool) and type(value) is hint:
         return value
     expected = getattr(hint, "__name__", str(hint))
     raise InputError(f"'{name}' must be {expected}, not {value!r}", path=path)
+
+
+def _entropy_ok(value: str | float) -> bool:
+    """Return whether ``value`` is an entropy coefficient: ``auto``, ``auto_X`` or ``X > 0``."""
+    if isinstance(value, str):
+        m = re.fullmatch(r"auto(?:_(\d*\.?\d+(?:[eE]-?\d+)?))?", value)
+        return m is not None and (m.group(1) is None or float(m.group(1)) > 0)
+    return value > 0
 
 
 def _check(ok: bool, message: str) -> None:

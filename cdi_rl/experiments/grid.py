@@ -31,7 +31,8 @@ from pathlib import Path
 from typing import Any
 
 from cdi_plan.exceptions import InputError
-from cdi_rl.configs import TrainConfig, config_from_dict, toml_module
+from cdi_plan.io.toml import read_toml
+from cdi_rl.configs import TrainConfig, config_from_dict
 from cdi_rl.experiments.spec import RunSpec
 
 __all__ = ["GRID_KEYS", "Experiment", "experiment_from_dict", "load_experiment"]
@@ -88,19 +89,11 @@ class Experiment:
 def load_experiment(path: str | Path) -> Experiment:
     """Read an experiment file (see the module docstring).
 
-    :raises InputError: the file is missing or not TOML; a key is unknown, missing or of the
-        wrong type; a world, novelty or method is unknown (named with file and line).
+    :raises InputError: the file is missing, not UTF-8 or not TOML; a key is unknown, missing
+        or of the wrong type; a world, novelty or method is unknown (named with file and line).
     """
-    tomllib = toml_module()
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as e:
-        raise InputError(f"cannot read experiment: {e.strerror}", path=str(p)) from e
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise InputError(f"not valid TOML: {e}", path=str(p)) from e
+    data, text = read_toml(p)
     try:
         return experiment_from_dict(data, path=str(p))
     except InputError as e:
@@ -242,7 +235,10 @@ def _merge(
         if isinstance(value, Mapping):
             for sub in value:
                 _refuse(f"{key}.{sub}", name, path)
-            out[key] = {**out.get(key, {}), **value}
+            earlier = out.get(key, {})
+            if not isinstance(earlier, Mapping):
+                raise InputError(f"'{name}.{key}' must not be a table", path=path)
+            out[key] = {**earlier, **value}
         else:
             _refuse(key, name, path)
             out[key] = value

@@ -77,21 +77,23 @@ def test_toml_overrides_the_preset_and_the_cli_overrides_toml(tmp_path: Path) ->
 
 
 @pytest.mark.parametrize(
-    ("text", "name"),
+    ("text", "name", "line"),
     [
-        ("[sac]\nlerning_rate = 0.1\n", "'sac.lerning_rate'"),
-        ("[rewards]\ncombin = 'sum'\n", "'rewards.combin'"),
-        ("stepz = 3\n", "'stepz'"),
-        ("[sac.extra]\nx = 1\n", "'sac.extra'"),
+        ("[sac]\nlerning_rate = 0.1\n", "'sac.lerning_rate'", 2),
+        ("[rewards]\ncombin = 'sum'\n", "'rewards.combin'", 2),
+        ("seed = 1\nstepz = 3\n", "'stepz'", 2),
+        ("[sac.extra]\nx = 1\n", "'sac.extra'", 1),
     ],
 )
-def test_unknown_keys_are_input_errors_naming_the_key(tmp_path: Path, text: str, name: str) -> None:
+def test_unknown_keys_are_input_errors_naming_the_key_and_its_line(
+    tmp_path: Path, text: str, name: str, line: int
+) -> None:
     cfg = tmp_path / "bad.toml"
     cfg.write_text(text, encoding="utf-8")
     with pytest.raises(InputError, match=name) as err:
         load_config(cfg)
     assert err.value.path == str(cfg)
-    assert str(err.value).startswith(f"{cfg}: unknown key")
+    assert str(err.value).startswith(f"{cfg}:{line}: unknown key")
 
 
 @pytest.mark.parametrize(
