@@ -12,12 +12,14 @@ The JSON form (``"format": "cdi-reward-machine/1"``) holds formulas as text in t
 from __future__ import annotations
 
 import json
+import math
+from collections import Counter
 from fractions import Fraction
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from cdi_plan.exceptions import InputError
-from cdi_plan.io.files import write_text_atomic
+from cdi_plan.io.files import read_utf8, write_text_atomic
 from cdi_plan.model import Atom, FluentMap, State, parse_atom
 from cdi_rl.ltl import Compare, Prop, parse, to_str
 from cdi_rl.rm.machine import RewardMachine, RMEdge
@@ -46,29 +48,60 @@ def to_dict(rm: RewardMachine) -> dict[str, Any]:
 def from_dict(data: Any, path: str | None = None) -> RewardMachine:
     """Rebuild a machine from :func:`to_dict`'s form.
 
-    :raises InputError: a key is missing, a formula does not parse, or the machine is invalid.
+    :raises InputError: a key is missing or of the wrong type, a formula does not parse, or
+        the machine is invalid (a state index out of range).
     """
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise InputError(f"not a reward machine: 'format' must be {FORMAT!r}", path)
+    atoms = []
+    for text in _list(data, "atoms", str, path):
+        atom = parse(text, path)
+        if not isinstance(atom, Prop | Compare):
+            raise InputError(f"atom {text!r} is not an atomic formula", path)
+        atoms.append(atom)
+    edges = tuple(_edge(e, path) for e in _list(data, "edges", dict, path))
+    states = tuple(parse(s, path) for s in _list(data, "states", str, path))
+    accepting = frozenset(_list(data, "accepting", int, path))
     try:
-        if data.get("format") != FORMAT:
-            raise InputError(f"not a reward machine: 'format' must be {FORMAT!r}", path)
-        atoms = []
-        for text in data["atoms"]:
-            atom = parse(text, path)
-            if not isinstance(atom, Prop | Compare):
-                raise InputError(f"atom {text!r} is not an atomic formula", path)
-            atoms.append(atom)
-        edges = tuple(
-            RMEdge(int(e["source"]), int(e["target"]), parse(e["guard"], path), float(e["reward"]))
-            for e in data["edges"]
-        )
-        states = tuple(parse(s, path) for s in data["states"])
-        return RewardMachine(
-            tuple(atoms), states, int(data["initial"]), frozenset(data["accepting"]), edges
-        )
-    except KeyError as e:
-        raise InputError(f"reward machine: key {e.args[0]!r} is missing", path) from e
-    except (AttributeError, TypeError, ValueError) as e:
-        raise InputError(f"reward machine: {e}", path) from e
+        return RewardMachine(tuple(atoms), states, _field(data, "initial", int, path), accepting,
+                             edges)  # fmt: skip
+    except ValueError as e:
+        raise InputError(f"reward machine: {e}", path) from None
+
+
+def _edge(data: dict[str, Any], path: str | None) -> RMEdge:
+    reward = _field(data, "reward", float, path, "edges[].")
+    if not math.isfinite(reward):
+        raise InputError(f"reward machine: an edge's reward must be finite, not {reward}", path)
+    guard = parse(_field(data, "guard", str, path, "edges[]."), path)
+    source, target = (_field(data, k, int, path, "edges[].") for k in ("source", "target"))
+    return RMEdge(source, target, guard, reward)
+
+
+T = TypeVar("T")
+_KINDS = {str: "a string", int: "an integer", float: "a number", dict: "an object"}
+
+
+def _field(data: dict[str, Any], key: str, kind: type[T], path: str | None, at: str = "") -> T:
+    """Return ``data[key]``, checked to be of ``kind`` (an integer counts as a number)."""
+    if key not in data:
+        raise InputError(f"reward machine: key '{at}{key}' is missing", path)
+    return _checked(data[key], kind, f"'{at}{key}'", path)
+
+
+def _list(data: dict[str, Any], key: str, kind: type[T], path: str | None) -> list[T]:
+    """Return the list ``data[key]``, each item checked to be of ``kind``."""
+    items = _field(data, key, list, path)
+    return [_checked(item, kind, f"each of '{key}'", path) for item in items]
+
+
+def _checked(value: Any, kind: type[T], what: str, path: str | None) -> T:
+    number = kind is float and isinstance(value, int)
+    if isinstance(value, bool) or not (isinstance(value, kind) or number):
+        expected = _KINDS.get(kind, "a list")
+        raise InputError(f"reward machine: {what} must be {expected}, not {_short(repr(value))}",
+                         path)  # fmt: skip
+    return float(value) if number else value  # type: ignore[return-value]
 
 
 def write_json(path: str | Path, rm: RewardMachine) -> None:
@@ -83,21 +116,20 @@ def read_plan_json(path: str | Path) -> tuple[list[State], list[Atom]]:
     :raises InputError: the file is not such a plan.
     """
     name = str(path)
+    data = _read(path)
+    if not isinstance(data, dict):
+        raise InputError("not a plan written by 'cdi-plan --json': not a JSON object", name)
+    if data.get("status") != "found":
+        raise InputError(f"the plan's status is {data.get('status')!r}, not 'found'", name)
     try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-        if data.get("status") != "found":
-            raise InputError(f"the plan's status is {data.get('status')!r}, not 'found'", name)
         states = [_plan_state(data["initial_state"])]
         actions = []
         for step in data["steps"]:
             actions.append(parse_atom(step["action"]))
             states.append(_plan_state(step["state"]))
-    except OSError as e:
-        raise InputError(f"cannot read the file: {e.strerror}", name) from None
-    except json.JSONDecodeError as e:
-        raise InputError(f"not valid JSON: {e.msg}", name, e.lineno, e.colno) from None
-    except (KeyError, TypeError, AttributeError, ValueError, ZeroDivisionError) as e:
-        raise InputError(f"not a plan written by 'cdi-plan --json' ({e!r})", name) from None
+    except (InputError, KeyError, TypeError, AttributeError, ValueError, ArithmeticError) as e:
+        why = e.message if isinstance(e, InputError) else f"{type(e).__name__}: {e}"
+        raise InputError(f"not a plan written by 'cdi-plan --json' ({why})", name) from None
     return states, actions
 
 
@@ -116,18 +148,37 @@ def _number(value: object) -> int | Fraction:
 def read_json(path: str | Path) -> RewardMachine:
     """Read a machine written by :func:`write_json`.
 
-    :raises InputError: the file is missing, is not JSON, or is not a machine.
+    :raises InputError: the file is missing, is not UTF-8 JSON, or is not a machine; never
+        another exception, whatever the file holds.
     """
+    return from_dict(_read(path), str(path))
+
+
+def _read(path: str | Path) -> Any:
+    """Return the JSON value of a UTF-8 file, strictly: no ``NaN``, no key given twice."""
     name = str(path)
+    text = read_utf8(path)
     try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as e:
-        raise InputError(f"cannot read: {e.strerror}", name) from e
-    try:
-        data = json.loads(text)
+        return json.loads(text, parse_constant=_constant, object_pairs_hook=_object)
     except json.JSONDecodeError as e:
-        raise InputError(f"not JSON: {e.msg}", name, e.lineno, e.colno) from e
-    return from_dict(data, name)
+        raise InputError(f"not valid JSON: {e.msg}", name, e.lineno, e.colno) from None
+    except RecursionError:
+        raise InputError("not valid JSON: nested too deeply to read", name) from None
+    except InputError as e:
+        raise e.located(name) from None
+
+
+def _constant(name: str) -> Any:
+    raise InputError(f"not valid JSON: {name} is not a number")
+
+
+def _object(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    data = dict(pairs)
+    if len(data) < len(pairs):
+        seen = Counter(key for key, _ in pairs)
+        twice = next(key for key, count in seen.items() if count > 1)
+        raise InputError(f"not valid JSON for cdi: the key {twice!r} appears twice in an object")
+    return data
 
 
 def to_dot(rm: RewardMachine, name: str = "reward_machine") -> str:
