@@ -27,6 +27,7 @@ from cdi_rl.experiments.methods import Method
 from cdi_rl.experiments.metrics import sr_post, t_adapt
 from cdi_rl.experiments.spec import RunSpec
 from cdi_rl.learning.eval_log import Row
+from cdi_rl.learning.run_folder import find_checkpoint
 
 __all__ = [
     "RESULT_FILE",
@@ -89,7 +90,7 @@ def run_status(spec: RunSpec, root: str | Path) -> Status:
     out = spec.folder(root)
     if (out / RESULT_FILE).is_file():
         return "done"
-    if (out / "checkpoint" / "state.pt").is_file():
+    if find_checkpoint(out) is not None:
         return "resume"
     return "new"
 

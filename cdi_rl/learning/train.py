@@ -13,14 +13,18 @@
 
 ``resume=True`` continues from ``checkpoint/``: the run after resuming is the one an
 uninterrupted run would have made (checkpoints are taken at episode boundaries, after the
-step's gradient updates; every RNG is restored). Needs torch and stable-baselines3.
+step's gradient updates; every RNG is restored). A run stopped before its first checkpoint
+starts again from scratch. Ctrl-C (or ``SIGTERM``) while learning stops at the next step and
+writes a checkpoint first (a second one stops at once); a run resumed from such a mid-episode
+checkpoint starts a new episode there. Checkpoints are replaced without ever leaving none on disk
+(:mod:`cdi_rl.learning.run_folder`). Needs torch and stable-baselines3.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import random
-import shutil
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
@@ -30,6 +34,7 @@ import torch
 from stable_baselines3 import SAC
 
 from cdi_plan.exceptions import InputError
+from cdi_plan.io.files import write_text_atomic
 from cdi_rl.configs import TrainConfig, config_to_dict, load_config
 from cdi_rl.learning.agent import Agent, buffer_kwargs, feature_dim, make_agent, make_curiosity
 from cdi_rl.learning.buffer import MachineReplayBuffer
@@ -41,11 +46,52 @@ from cdi_rl.learning.callbacks import (
 )
 from cdi_rl.learning.eval_log import EVAL_FIELDS, truncate_rows
 from cdi_rl.learning.rewards import SampleRewards
+from cdi_rl.learning.run_folder import (
+    MARK,
+    TRAIN_MARKS,
+    clear,
+    holds_run,
+    new_checkpoint,
+    recover_checkpoint,
+    replace_checkpoint,
+)
+from cdi_rl.learning.stopping import StopCallback, stop_on_signals
 from cdi_rl.learning.task import AdaptationTask, make_task, make_task_env, task_machine
 from cdi_rl.ltl import to_str
 from cdi_rl.rm.machine import RewardMachine
 
-__all__ = ["TrainResult", "load_policy", "load_run_config", "train", "write_toml"]
+__all__ = [
+    "RUN_FILES",
+    "RunInterrupted",
+    "TrainResult",
+    "load_policy",
+    "load_run_config",
+    "train",
+    "write_toml",
+]
+
+RUN_FILES = (
+    "config.toml",
+    "task.json",
+    "eval.csv",
+    "transitions.jsonl",
+    "final_model.zip",
+    "summary.json",
+    "tb",
+)
+"""What :func:`train` writes in a run folder, but for the checkpoint."""
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C stopped a run while it learned, after a checkpoint of the step reached.
+
+    :ivar out: the run folder (resume it with ``train(..., resume=True)``).
+    :ivar step: the checkpoint's step.
+    """
+
+    def __init__(self, out: Path, step: int) -> None:
+        super().__init__(f"interrupted at step {step}")
+        self.out, self.step = out, step
 
 
 @dataclass(frozen=True, slots=True)
@@ -74,22 +120,25 @@ def train(
 ) -> TrainResult:
     """Train ``config.method`` on the config's task, writing the run folder ``out``.
 
-    :param resume: continue from ``out/checkpoint`` when there is one.
+    :param resume: continue the run in ``out`` from its checkpoint; without one (a run stopped
+        before its first checkpoint, a missing or empty folder) start it from scratch.
     :param progress: a stream for the progress bar, or ``None``.
     :param tensorboard: write TensorBoard scalars when tensorboard is installed.
-    :raises InputError: ``out`` holds another run and ``resume`` is false.
+    :raises InputError: ``out`` holds a run and ``resume`` is false.
+    :raises RunInterrupted: Ctrl-C while learning (a checkpoint was written first).
     """
     out = Path(out)
-    ckpt = out / "checkpoint"
-    resuming = resume and (ckpt / "state.pt").exists()
-    if not resuming and (out / "eval.csv").exists():
-        raise InputError(f"{out} already holds a run: pass resume, or choose another folder")
+    ckpt = recover_checkpoint(out) if resume and out.is_dir() else None
+    if not resume and holds_run(out, TRAIN_MARKS):
+        raise InputError("the folder already holds a run: resume it, or choose another", str(out))
+    if resume and ckpt is None and out.is_dir():
+        clear(out, RUN_FILES)  # stopped before its first checkpoint: start again
     out.mkdir(parents=True, exist_ok=True)
     if config.sac.torch_threads:
         torch.set_num_threads(config.sac.torch_threads)
     task = make_task(config.task)
     rm = task_machine(task, config.rewards)
-    state = torch.load(ckpt / "state.pt", weights_only=False) if resuming else None
+    state = _read_state(ckpt) if ckpt is not None else None
     record = _open_record(out, config, state)
     prefix = f"resume{state['step']}-" if state is not None else ""
     env = make_task_env(
@@ -98,7 +147,7 @@ def train(
     )  # fmt: skip
     eval_env = make_task_env(task, rm, terminate_on_dead=config.rewards.terminate_on_dead)
     waypoints = task.dense_waypoints() if config.rewards.shaping == "dense" else None
-    if state is None:
+    if ckpt is None or state is None:
         write_toml(config_to_dict(config), out / "config.toml")
         _write_task(task, rm, out / "task.json")
         agent = make_agent(config, env, rm, waypoints)
@@ -135,17 +184,33 @@ def _learn(
     evaluator.episodes_done = 0 if state is None else int(state["episodes_done"])
 
     def save(model: Any) -> None:
-        _save_checkpoint(agent, out / "checkpoint", record, evaluator.episodes_done)
+        _save_checkpoint(agent, out, record, evaluator.episodes_done)
 
-    callbacks = [evaluator, CheckpointCallback(save, config.eval.checkpoint_every, start)]
+    checkpoints = CheckpointCallback(save, config.eval.checkpoint_every, start)
+    stop = StopCallback(save, checkpoints)
+    callbacks = [evaluator, checkpoints, stop]
     if bar is not None:
-        callbacks.append(bar)
+        callbacks.insert(0, bar)
     remaining = max(config.steps - start, 0)
-    if remaining:
-        agent.model.learn(remaining, callback=callbacks, reset_num_timesteps=state is None)
+    with stop_on_signals(stop) as deliver:
+        if remaining:
+            agent.model.learn(remaining, callback=callbacks, reset_num_timesteps=state is None)
+        if writer is not None:
+            writer.close()
+        if stop.saved_at is not None:
+            deliver(lambda: RunInterrupted(out, stop.saved_at or 0))
+        result = _finish(config, agent, evaluator, out, state)
+    return result
+
+
+def _finish(
+    config: TrainConfig,
+    agent: Agent,
+    evaluator: EvalCallback,
+    out: Path,
+    state: dict[str, Any] | None,
+) -> TrainResult:
     agent.model.save(out / "final_model.zip", exclude=["replay_buffer_kwargs"])
-    if writer is not None:
-        writer.close()
     last = evaluator.last or {"success_rate": 0.0}
     resumed = None if state is None else int(state["step"])
     summary = {
@@ -156,24 +221,22 @@ def _learn(
         "resumed_from": resumed,
         "csv_fields": list(EVAL_FIELDS),
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    write_text_atomic(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     return TrainResult(out, agent.model.num_timesteps, float(last["success_rate"]), resumed)
 
 
 # -- checkpoints ----------------------------------------------------------------------------
 
 
-def _save_checkpoint(agent: Agent, ckpt: Path, record: IO[str] | None, episodes_done: int) -> None:
-    """Write model, replay buffer and the rest; ``state.pt`` last, so it marks completeness."""
-    tmp = ckpt.with_name(ckpt.name + ".tmp")
-    if tmp.exists():
-        shutil.rmtree(tmp)
-    tmp.mkdir(parents=True)
+def _save_checkpoint(agent: Agent, out: Path, record: IO[str] | None, episodes_done: int) -> None:
+    """Write model, replay buffer and the rest beside the old checkpoint; swap them."""
+    tmp = new_checkpoint(out)
     model = agent.model
     model.save(tmp / "model.zip", exclude=["replay_buffer_kwargs"])
     model.save_replay_buffer(tmp / "replay.pkl")
     if record is not None:
         record.flush()
+        os.fsync(record.fileno())
     state = {
         "step": model.num_timesteps,
         "episodes_done": episodes_done,
@@ -181,10 +244,23 @@ def _save_checkpoint(agent: Agent, ckpt: Path, record: IO[str] | None, episodes_
         "icm": agent.curiosity.state_dict() if agent.curiosity is not None else None,
         "rng": _rng_state(model),
     }
-    torch.save(state, tmp / "state.pt")
-    if ckpt.exists():
-        shutil.rmtree(ckpt)
-    tmp.rename(ckpt)
+    torch.save(state, tmp / MARK)
+    replace_checkpoint(out)
+
+
+def _read_state(ckpt: Path) -> dict[str, Any]:
+    """Return a checkpoint's ``state.pt``.
+
+    :raises InputError: it cannot be read (a damaged file).
+    """
+    try:
+        state = torch.load(ckpt / MARK, weights_only=False)
+    except Exception as e:  # a damaged pickle raises many kinds of errors
+        raise InputError(f"cannot read the checkpoint: {e}; remove {ckpt} to start again from "
+                         "scratch", str(ckpt / MARK)) from None  # fmt: skip
+    if not isinstance(state, dict) or "step" not in state:
+        raise InputError("not a checkpoint of cdi-train", str(ckpt / MARK))
+    return state
 
 
 def _load_agent(
@@ -255,7 +331,7 @@ def _write_task(task: AdaptationTask, rm: RewardMachine, path: Path) -> None:
         "machine_states": rm.n_states,
         "machine_formula": to_str(rm.states[rm.initial]),
     }
-    path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    write_text_atomic(path, json.dumps(data, indent=2) + "\n")
 
 
 def write_toml(data: dict[str, Any], path: Path) -> None:
@@ -264,7 +340,7 @@ def write_toml(data: dict[str, Any], path: Path) -> None:
     for k, v in data.items():
         if isinstance(v, dict):
             lines += ["", f"[{k}]"] + [f"{kk} = {_toml_value(vv)}" for kk, vv in v.items()]
-    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    write_text_atomic(path, "\n".join(lines) + "\n")
 
 
 def _toml_value(value: Any) -> str:
