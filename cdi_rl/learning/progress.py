@@ -2,17 +2,34 @@
 
 Both ``cdi-train`` (:class:`~cdi_rl.learning.callbacks.ProgressCallback`) and ``cdi-adapt``
 (:class:`~cdi_rl.cdi.observe.ProgressLine`) draw with :class:`StepBar`: a bar, the steps, the
-rate, the last evaluation's success rate and, for CDI, the imagined plan.
+rate, the last evaluation's success rate and, for CDI, the imagined plan. The commands give it
+standard error only when it is a terminal and ``--no-progress`` is not given
+(:func:`cdi_rl.cli.options.progress_stream`); the line is cut to the terminal's width, so that
+it is redrawn in place.
 """
 
 from __future__ import annotations
 
+import os
 from typing import IO
 
-__all__ = ["StepBar"]
+__all__ = ["StepBar", "line_width"]
 
 WIDTH = 160
-"""Characters of a line (longer text is cut)."""
+"""Characters of a line at most (longer text is cut)."""
+
+
+def line_width(stream: IO[str]) -> int:
+    """Return the characters a redrawn line on ``stream`` may hold.
+
+    The width of the terminal ``stream`` is, less one (a line that wraps cannot be redrawn in
+    place), and at most :data:`WIDTH`; :data:`WIDTH` when ``stream`` is no terminal.
+    """
+    try:
+        columns = os.get_terminal_size(stream.fileno()).columns
+    except (AttributeError, OSError, ValueError):  # not a terminal, or no file descriptor
+        return WIDTH
+    return max(20, min(WIDTH, columns - 1))
 
 
 class StepBar:
@@ -37,7 +54,8 @@ class StepBar:
         )
         if extra:
             text += f" | {extra}"
-        self.stream.write(text[:WIDTH].ljust(WIDTH))
+        width = line_width(self.stream)
+        self.stream.write(text[: width + 1].ljust(width + 1))
         self.stream.flush()
 
     def close(self) -> None:

@@ -4,6 +4,11 @@ from __future__ import annotations
 
 import csv
 import io
+import os
+import signal
+import subprocess
+import sys
+import time
 import zipfile
 from pathlib import Path
 
@@ -13,9 +18,12 @@ import torch
 from click.testing import CliRunner
 
 from cdi_plan.io.transitions import iter_records
+from cdi_rl.cli import train as train_cli
 from cdi_rl.cli.train import main
-from cdi_rl.configs import config_from_dict, load_config
-from cdi_rl.learning.train import load_policy, train
+from cdi_rl.configs import config_from_dict, config_to_dict, load_config
+from cdi_rl.learning.train import load_policy, train, write_toml
+
+ROOT = Path(__file__).resolve().parents[2]
 
 TINY = """
 [sac]
@@ -52,7 +60,11 @@ def eval_rows(path: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(f))
 
 
-def test_a_tiny_bimodel_run_writes_the_run_folder(tmp_path: Path, tiny: Path) -> None:
+def test_a_tiny_bimodel_run_writes_the_run_folder(
+    tmp_path: Path, tiny: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # as on a terminal: the progress line is drawn on standard error
+    monkeypatch.setattr(train_cli, "progress_stream", lambda off: None if off else sys.stderr)
     out = tmp_path / "run"
     code, stdout, stderr = run_cli(
         "--world", "tabletop", "--novelty", "locked", "--method", "bimodel", "--steps", "250",
@@ -80,13 +92,127 @@ def test_a_tiny_bimodel_run_writes_the_run_folder(tmp_path: Path, tiny: Path) ->
     assert action.shape == (4,)
 
 
+def _saved_run(out: Path, tiny: Path, *, eval_csv: bool = True, **overrides: object) -> None:
+    """Make ``out`` look like a run stopped before its first checkpoint."""
+    out.mkdir(parents=True)
+    write_toml(config_to_dict(load_config(tiny, **overrides)), out / "config.toml")
+    if eval_csv:
+        (out / "eval.csv").write_text("step,success_rate\n", encoding="utf-8")
+
+
 def test_an_existing_run_folder_needs_resume(tmp_path: Path, tiny: Path) -> None:
     out = tmp_path / "run"
-    args = ["--method", "sac", "--steps", "80", "--config", str(tiny), "--out", str(out),
-            "--no-progress"]  # fmt: skip
-    assert run_cli(*args)[0] == 0
-    code, _, stderr = run_cli(*args)
-    assert code == 2 and "already holds a run" in stderr
+    _saved_run(out, tiny, method="sac", steps=80)
+    code, stdout, stderr = run_cli("--config", str(tiny), "--out", str(out))
+    assert (code, stdout) == (2, "")
+    assert stderr == f"cdi-train: {out}: the folder holds an earlier run: go on with --resume, " \
+        "or choose another --out\n"  # fmt: skip
+
+
+@pytest.mark.parametrize("state", ["missing", "empty", "not a run"])
+def test_resume_needs_a_run_to_resume(tmp_path: Path, state: str) -> None:
+    out = tmp_path / "run"
+    if state != "missing":
+        out.mkdir()
+    if state == "not a run":
+        (out / "notes.txt").write_text("mine", encoding="utf-8")
+    code, _, stderr = run_cli("--resume", "--out", str(out))
+    assert code == 2 and stderr.count("\n") == 1, stderr
+    why = {"missing": "does not exist", "empty": "is empty", "not a run": "holds no run"}[state]
+    assert stderr.startswith(f"cdi-train: {out}: ") and why in stderr
+    assert state != "missing" or not out.exists()
+
+
+def test_resume_refuses_options_that_change_the_run(tmp_path: Path, tiny: Path) -> None:
+    out = tmp_path / "run"
+    _saved_run(out, tiny, method="prm", steps=80)
+    code, _, stderr = run_cli("--resume", "--out", str(out), "--method", "sac")
+    assert code == 2
+    assert "whose method is 'prm', not 'sac': only --steps may change" in stderr
+
+
+def test_a_run_stopped_before_its_first_checkpoint_resumes_from_scratch(
+    tmp_path: Path, tiny: Path
+) -> None:
+    out = tmp_path / "run"
+    _saved_run(out, tiny, method="sac", steps=80)
+    (out / "transitions.jsonl").write_text("half a line", encoding="utf-8")
+    code, stdout, stderr = run_cli("--resume", "--out", str(out), "--no-tensorboard")
+    assert code == 0, stderr
+    assert "sac on locked: 80 steps, success rate" in stdout and "resumed" not in stdout
+    assert [int(r["step"]) for r in eval_rows(out / "eval.csv")] == [80]
+    assert "half a line" not in (out / "transitions.jsonl").read_text(encoding="utf-8")
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--seed", "-1"], "invalid value for '--seed': -1 is not in the range 0<=x<=4294967295"),
+        (["--steps", "0"], "invalid value for '--steps'"),
+        (["--world", "mars"], "unknown world 'mars'; valid names: robosuite, rooms, tabletop"),
+        (["--world", "rooms"], "--world rooms: cdi-train learns the pick-and-place task only"),
+        (["--novelty", "base"], "--novelty base breaks no operator"),
+    ],
+)
+def test_bad_options_exit_2_with_one_line(tmp_path: Path, args: list[str], message: str) -> None:
+    code, _, stderr = run_cli(*args, "--out", str(tmp_path / "r"))
+    assert code == 2 and stderr.startswith("cdi-train: ") and stderr.count("\n") == 1
+    assert message in stderr, stderr
+    assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("[sac]\nlearning_rate = -0.001\n", ":2: sac.learning_rate must be positive"),
+        ("[sac]\n\nnet_arch = [64, -64]\n", ":3: sac.net_arch: layer sizes must be positive"),
+        ("[icm]\nencoder_hidden = [0]\n", ":2: icm.encoder_hidden and icm.model_hidden"),
+        ("[sac]\ntau = inf\n", ":2: 'sac.tau' must be a finite number, not inf"),
+        ("seed = -1\n", ":1: 'seed' must lie in [0, 4294967295], not -1"),
+        ("steps = 10\n[sac]\n# caf\xe9\n", ":3:6: not UTF-8 text: byte 0xe9"),
+        ("steps = \n", ":1:9: not valid TOML: Invalid value"),
+    ],
+)
+def test_bad_configs_exit_2_before_any_folder_is_made(
+    tmp_path: Path, text: str, message: str
+) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_bytes(text.encode("latin-1"))
+    out = tmp_path / "run"
+    code, _, stderr = run_cli("--config", str(bad), "--out", str(out))
+    assert code == 2 and stderr.startswith(f"cdi-train: {bad}{message}"), stderr
+    assert stderr.count("\n") == 1 and not out.exists()
+
+
+_QUICK_ERROR = """
+import sys
+from {module} import main
+try:
+    main({args!r})
+except SystemExit as e:
+    print(e.code, sorted(m for m in ("torch", "stable_baselines3", "unified_planning")
+                         if m in sys.modules))
+"""
+
+
+@pytest.mark.parametrize(
+    ("module", "args"),
+    [
+        ("cdi_rl.cli.train", ["--novelty", "flood"]),
+        ("cdi_rl.cli.train", ["--world", "mars"]),
+        ("cdi_rl.cli.adapt", ["--novelty", "locked,flood"]),
+        ("cdi_rl.cli.adapt", ["--world", "mars"]),
+    ],
+)
+def test_names_are_checked_before_torch_sb3_or_the_planner_load(
+    module: str, args: list[str]
+) -> None:
+    code = _QUICK_ERROR.format(module=module, args=args)
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                          timeout=120, check=False)  # fmt: skip
+    assert proc.stdout.strip() == "2 []", proc.stdout + proc.stderr
+    assert proc.stderr.count("\n") == 1 and "unknown" in proc.stderr
 
 
 def test_unknown_config_key_exits_2_naming_it(tmp_path: Path) -> None:
@@ -98,7 +224,7 @@ def test_unknown_config_key_exits_2_naming_it(tmp_path: Path) -> None:
 
 def test_unknown_novelty_exits_2(tmp_path: Path) -> None:
     code, _, stderr = run_cli("--novelty", "flood", "--steps", "10", "--out", str(tmp_path / "r"))
-    assert code == 2 and "flood" in stderr
+    assert code == 2 and stderr.startswith("cdi-train: unknown novelty 'flood'; valid names:")
 
 
 def _params(path: Path) -> dict[str, torch.Tensor]:
@@ -148,3 +274,48 @@ def test_train_refuses_nothing_to_resume_and_starts_fresh(tmp_path: Path, tiny: 
                            steps=60)  # fmt: skip
     result = train(cfg, tmp_path / "r", resume=True, tensorboard=False)
     assert result.resumed_from is None and result.steps == 60
+
+
+def _learning(out: Path, tiny: Path) -> subprocess.Popen[str]:
+    """Start a long run whose only checkpoint can be the one a signal asks for."""
+    config = out.parent / "long.toml"
+    text = tiny.read_text(encoding="utf-8")
+    config.write_text(text.replace("checkpoint_every = 100", "checkpoint_every = 100000"))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "cdi_rl.cli.train", "--method", "sac", "--steps", "100000",
+         "--config", str(config), "--out", str(out), "--no-tensorboard"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # as from a terminal
+    )  # fmt: skip
+    deadline = time.monotonic() + 120
+    while not (out / "eval.csv").exists() and proc.poll() is None:  # learning has started
+        assert time.monotonic() < deadline, "the run did not start"
+        time.sleep(0.1)
+    time.sleep(1.0)
+    return proc
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_writes_a_checkpoint_that_resumes(
+    tmp_path: Path, tiny: Path, sig: int, code: int
+) -> None:
+    out = tmp_path / "run"
+    proc = _learning(out, tiny)
+    proc.send_signal(sig)
+    _, stderr = proc.communicate(timeout=120)
+    step = torch.load(out / "checkpoint" / "state.pt", weights_only=False)["step"]
+    assert proc.returncode == code and 0 < step < 100000
+    assert sorted(p.name for p in out.iterdir()) == [
+        "checkpoint", "config.toml", "eval.csv", "task.json", "transitions.jsonl"
+    ]  # fmt: skip
+    if sig == signal.SIGTERM:
+        assert stderr == "cdi-train: terminated\n"
+        return
+    assert stderr == (
+        f"cdi-train: interrupted: checkpoint at step {step} written; go on with: cdi-train "
+        f"--resume --out {out}\n"
+    )
+    code, stdout, stderr = run_cli("--resume", "--out", str(out), "--steps", str(step + 30))
+    assert code == 0, stderr
+    assert f"sac on locked: {step + 30} steps (resumed from step {step})" in stdout
