@@ -1,20 +1,33 @@
 """``cdi-world``: run episodes of a world with its base or oracle executors; print the trace.
 
-Exit status: 0 every episode reached the goal, 1 one did not, 2 bad input.
+::
+
+    cdi-world [--world tabletop] [--novelty NAME] [--oracle] [--seed 0] [--episodes 1]
+              [--render out.png] [--record t.jsonl [--labelled]] [--fluents] [--grid 1/100]
+
+``--record`` and ``--render`` files are written atomically at the end (an earlier file is kept
+until the run is over, and kept as it was when it fails or is interrupted).
 """
 
 from __future__ import annotations
 
-import sys
+import contextlib
+import tempfile
+from dataclasses import dataclass
+from fractions import Fraction
 from pathlib import Path
-from typing import Any, SupportsFloat
+from typing import IO, TYPE_CHECKING, Any, SupportsFloat
 
 import click
 import gymnasium as gym
 import numpy as np
 
-from cdi_plan.exceptions import CdiError, InputError
+from cdi_plan.cli.common import Failure, check_outputs, command, progress, progress_option
+from cdi_plan.exceptions import InputError
+from cdi_plan.io.files import atomic_output
 from cdi_plan.model import State
+from cdi_rl.cli.options import SEED, dependency_failure
+from cdi_rl.configs import MAX_SEED
 from cdi_rl.envs import (
     Detector,
     DetectorConfig,
@@ -31,6 +44,12 @@ from cdi_rl.envs.executors import ExecutionResult, PlanRun
 from cdi_rl.envs.pickplace.operators import OBJECT_TYPES, TASK_GOAL
 
 __all__ = ["main"]
+
+_EXIT = (
+    "0 every episode reached the goal; 1 one did not; 2 bad input (an unknown world or "
+    "novelty, an output that cannot be written, a missing dependency); 130 interrupted (a "
+    "--record or --render file is left as it was)."
+)
 
 
 class _Trail(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndarray]):
@@ -82,118 +101,148 @@ def _print_episode(index: int, seed: int, plan: PlanRun, start: State, fluents: 
     click.echo(f"  -> {verdict} in {plan.steps} steps")
 
 
-@click.command(context_settings={"help_option_names": ["-h", "--help"]})
-@click.option("--world", default="tabletop", show_default=True, help="The world to run.")
-@click.option(
-    "--novelty",
-    default="base",
-    show_default=True,
-    help=f"Novelty to inject: {', '.join(novelty_names())}; combine with '+'.",
-)
+if TYPE_CHECKING:
+    _SizeParam = click.ParamType[Fraction | None]
+else:  # click < 8.2 has no generic ParamType
+    _SizeParam = click.ParamType
+
+
+class _Grid(_SizeParam):
+    """A cell size: a positive number such as ``1/100``, or ``none``."""
+
+    name = "size"
+
+    def convert(
+        self, value: Any, param: click.Parameter | None, ctx: click.Context | None
+    ) -> Fraction | None:
+        """Return the cell size (``None`` for ``none``), or fail with the usage error."""
+        if isinstance(value, Fraction) or value is None:
+            return value
+        if str(value).lower() == "none":
+            return None
+        try:
+            size = Fraction(str(value))
+        except (ValueError, ZeroDivisionError):
+            self.fail(f"{value!r} is not a number such as 1/100, nor 'none'", param, ctx)
+        if size <= 0:
+            self.fail(f"{value!r} is not positive", param, ctx)
+        return size
+
+
+@dataclass(frozen=True, slots=True)
+class _Options:
+    """What to run and how to show it."""
+
+    world: str
+    novelty: str
+    oracle: bool
+    fluents: bool
+    grid: Fraction | None
+    progress: bool
+
+
+@command("cdi-world", exit_status=_EXIT)
+@click.option("--world", default="tabletop", help="The world to run.")
+@click.option("--novelty", default="base",
+              help=f"Novelty: {', '.join(novelty_names())}; combine with '+'.")  # fmt: skip
 @click.option("--oracle", is_flag=True, help="Run the novelty's oracle plan, not the base plan.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the first episode.")
-@click.option("--episodes", type=click.IntRange(min=1), default=1, show_default=True)
-@click.option("--render", "render_path", type=click.Path(dir_okay=False, path_type=Path),
+@click.option("--seed", type=SEED, default=0, help="Seed of the first episode.")
+@click.option("--episodes", type=click.IntRange(min=1), default=1, help="Episodes to run.")
+@click.option("--render", "render_path", metavar="FILE",
               help="Save a top and side view of the last episode's end here (PNG).")  # fmt: skip
-@click.option("--record", "record_path", type=click.Path(dir_okay=False, path_type=Path),
+@click.option("--record", "record_path", metavar="FILE",
               help="Write the symbolic transitions here (JSON lines).")  # fmt: skip
 @click.option("--labelled", is_flag=True, help="With --record: one labelled line per executor.")
 @click.option("--fluents", is_flag=True, help="Also print the numeric fluents after each step.")
-@click.option("--grid", default="1/100", show_default=True,
+@click.option("--grid", type=_Grid(), default="1/100",
               help="Cell size (m) of the numeric fluents, or 'none'.")  # fmt: skip
+@progress_option
 def main(
     world: str,
     novelty: str,
     oracle: bool,
     seed: int,
     episodes: int,
-    render_path: Path | None,
-    record_path: Path | None,
+    render_path: str | None,
+    record_path: str | None,
     labelled: bool,
     fluents: bool,
-    grid: str,
-) -> None:
+    grid: Fraction | None,
+    no_progress: bool,
+) -> int:
     """Run episodes of a pick-and-place world and print their symbolic traces."""
+    if "-" in (record_path, render_path):
+        raise Failure("standard output holds the trace: --record and --render name files")
+    check_outputs({"--render": render_path, "--record": record_path})
+    if seed + episodes - 1 > MAX_SEED:
+        raise Failure(f"--seed {seed} with --episodes {episodes} goes past seed {MAX_SEED}")
+    options = _Options(world, novelty, oracle, fluents, grid, not no_progress)
     try:
-        ok = _run(world, novelty, oracle, seed, episodes, render_path, record_path, labelled,
-                  fluents, grid)  # fmt: skip
-    except (InputError, ValueError) as e:
-        click.echo(f"cdi-world: error: {e}", err=True)
-        sys.exit(2)
-    except (CdiError, ImportError, OSError) as e:
-        click.echo(f"cdi-world: error: {e}", err=True)
-        sys.exit(1)
-    sys.exit(0 if ok else 1)
-
-
-def _grid(text: str) -> Any:
-    from fractions import Fraction
-
-    if text.lower() == "none":
-        return None
-    try:
-        value = Fraction(text)
-    except ValueError:
-        raise InputError(f"--grid must be a number such as 1/100 or 'none', not {text!r}") from None
-    if value <= 0:
-        raise InputError(f"--grid must be positive, got {text}")
-    return value
+        with contextlib.ExitStack() as stack:
+            sink = stack.enter_context(atomic_output(record_path)) if record_path else None
+            ok = _run(options, seed, episodes, sink, labelled, render_path)
+    except ImportError as e:
+        raise dependency_failure(e) from None
+    return 0 if ok else 1
 
 
 def _run(
-    world: str,
-    novelty: str,
-    oracle: bool,
+    o: _Options,
     seed: int,
     episodes: int,
-    render_path: Path | None,
-    record_path: Path | None,
+    sink: IO[str] | None,
     labelled: bool,
-    fluents: bool,
-    grid: str,
+    render_path: str | None,
 ) -> bool:
-    trail = _Trail(make_world(world, novelty))
+    trail = _Trail(make_world(o.world, o.novelty))
     # a world other than the tabletop brings its detector constants and scripted controllers
     base = trail.unwrapped
     world_config = getattr(base, "world_config", None) or WorldConfig()
     controllers = base.controllers() if hasattr(base, "controllers") else None
-    detector = Detector(world=world_config, config=DetectorConfig(grid=_grid(grid)))
-    plan = oracle_plan(novelty, controllers) if oracle else base_plan(controllers)
+    detector = Detector(world=world_config, config=DetectorConfig(grid=o.grid))
+    plan = oracle_plan(o.novelty, controllers) if o.oracle else base_plan(controllers)
     env: gym.Env[np.ndarray, np.ndarray] = trail
     recorder = None
-    if record_path is not None:
-        recorder = env = TransitionRecorder(trail, record_path, detector, object_types=OBJECT_TYPES)
-    kind = "oracle" if oracle else "base"
+    if sink is not None:
+        recorder = env = TransitionRecorder(trail, sink, detector, object_types=OBJECT_TYPES)
+    kind = "oracle" if o.oracle else "base"
     click.echo(
-        f"world {world}, novelty {novelty}, {kind} plan: {' -> '.join(e.name for e in plan)}"
+        f"world {o.world}, novelty {o.novelty}, {kind} plan: {' -> '.join(e.name for e in plan)}"
     )
     successes = 0
     try:
-        for i in range(episodes):
+        for i in progress(range(episodes), enabled=o.progress, total=episodes, unit="episode"):
             obs, _ = env.reset(seed=seed + i)
             result = run_plan(env, plan, detector, goal=TASK_GOAL, obs=obs,
                               recorder=recorder if labelled else None)  # fmt: skip
-            _print_episode(i, seed + i, result, detector(obs), fluents)
+            _print_episode(i, seed + i, result, detector(obs), o.fluents)
             successes += result.success
         click.echo(f"success: {successes}/{episodes} episodes")
         if render_path is not None:  # before close: a MuJoCo world renders from its live state
-            title = f"{world}: {novelty} ({kind} plan, seed {seed + episodes - 1})"
-            _render(trail, render_path, title)
+            title = f"{o.world}: {o.novelty} ({kind} plan, seed {seed + episodes - 1})"
+            _render(trail, Path(render_path), title)
     finally:
         env.close()
     return successes == episodes
 
 
 def _render(trail: _Trail, path: Path, title: str) -> None:
+    """Draw the world's state into a temporary file, then move its bytes to ``path``."""
     from cdi_rl.envs.tabletop.render import render_world
 
     base = trail.unwrapped
-    if hasattr(base, "save_picture"):
-        click.echo(f"picture: {base.save_picture(path, title)}")
-        return
-    if not isinstance(base, TabletopEnv):
-        raise InputError(f"--render cannot draw the world {type(base).__name__}")
-    click.echo(f"picture: {render_world(base, path, trail.points, title)}")
+    with tempfile.TemporaryDirectory() as folder:
+        draft = Path(folder) / path.name
+        if hasattr(base, "save_picture"):
+            drawn = Path(base.save_picture(draft, title))
+        elif isinstance(base, TabletopEnv):
+            drawn = Path(render_world(base, draft, trail.points, title))
+        else:
+            raise InputError(f"--render cannot draw the world {type(base).__name__}")
+        target = path.with_name(drawn.name)
+        with atomic_output(target) as f:
+            f.buffer.write(drawn.read_bytes())
+    click.echo(f"picture: {target}")
 
 
 if __name__ == "__main__":

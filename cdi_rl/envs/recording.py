@@ -9,6 +9,7 @@ with the steps taken as ``cost``. Labelled: between :meth:`TransitionRecorder.be
 
 from __future__ import annotations
 
+import contextlib
 import json
 from collections.abc import Mapping
 from pathlib import Path
@@ -18,6 +19,7 @@ import gymnasium as gym
 import numpy as np
 
 from cdi_plan.exceptions import InputError
+from cdi_plan.io.files import atomic_output
 from cdi_plan.io.transitions import number_text, state_to_json
 from cdi_plan.model import Atom, State
 from cdi_rl.envs.executors import SymbolicDetector
@@ -29,12 +31,15 @@ class TransitionRecorder(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndar
     """Write symbolic transitions of the wrapped world to a JSON-lines sink.
 
     :param env: the world.
-    :param sink: a path (overwritten) or an open text stream (left open on :meth:`close`).
+    :param sink: a path or an open text stream (left open on :meth:`close`). A path is
+        replaced atomically when the recorder is closed: until then the lines go to a temporary
+        file beside it, so that a crash leaves the earlier file as it was.
     :param detector: the world's detector (observation -> symbolic state).
     :param object_types: the PDDL type of each object the detector names (others: ``object``).
     :param on: ``"facts"``: a line when a boolean fact changes; ``"state"``: when anything does.
     :param episode_prefix: episode ids are this prefix and a counter of resets.
-    :raises InputError: ``on`` is neither ``"facts"`` nor ``"state"``.
+    :raises InputError: ``on`` is neither ``"facts"`` nor ``"state"``, or the path cannot be
+        written (a folder, a FIFO, a device; its folder is missing).
     """
 
     def __init__(
@@ -52,9 +57,9 @@ class TransitionRecorder(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndar
             raise InputError(f"on must be 'facts' or 'state', not {on!r}")
         self.detector = detector
         self._types = dict(object_types or {})
-        self._own = isinstance(sink, (str, Path))
+        self._file = contextlib.ExitStack()
         self._out: IO[str] = (
-            open(sink, "w", encoding="utf-8") if isinstance(sink, (str, Path)) else sink
+            self._file.enter_context(atomic_output(sink)) if isinstance(sink, (str, Path)) else sink
         )
         self._on = on
         self._prefix = episode_prefix
@@ -116,9 +121,8 @@ class TransitionRecorder(gym.Wrapper[np.ndarray, np.ndarray, np.ndarray, np.ndar
         self._steps = 0
 
     def close(self) -> None:
-        """Close the sink if the recorder opened it, then the world."""
-        if self._own:
-            self._out.close()
+        """Put the file in place if the recorder writes to a path, then close the world."""
+        self._file.close()
         super().close()
 
     def _changed(self, a: State, b: State) -> bool:

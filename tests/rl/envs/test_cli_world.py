@@ -60,3 +60,68 @@ def test_module_runs_as_a_script() -> None:
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert "light_on" in proc.stdout
+
+
+def test_help_shows_defaults_and_exit_statuses() -> None:
+    code, out, _ = _run("-h")
+    text = " ".join(out.split())
+    assert code == 0 and "[default: 1/100]" in text and "Exit status: 0 every episode" in text
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--seed", "-1"], "invalid value for '--seed': -1 is not in the range"),
+        (["--seed", "4294967295", "--episodes", "2"], "goes past seed 4294967295"),
+        (["--grid", "1/0"], "invalid value for '--grid': '1/0' is not a number"),
+        (["--world", "mars"], "unknown world 'mars'"),
+    ],
+)
+def test_bad_options_are_one_line_exit_2(args: list[str], message: str) -> None:
+    code, out, err = _run(*args)
+    assert (code, out) == (2, "") and err.startswith("cdi-world: ") and message in err, err
+    assert err.count("\n") == 1
+
+
+def test_record_keeps_the_old_file_when_the_run_fails(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import cdi_rl.cli.world as world_cli
+
+    path = tmp_path / "t.jsonl"
+    path.write_text("precious\n")
+    real = world_cli.run_plan
+    calls: list[int] = []
+
+    def crash_in_the_second_episode(*args: object, **kwargs: object) -> object:
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(world_cli, "run_plan", crash_in_the_second_episode)
+    code, _, err = _run("--record", str(path), "--episodes", "3")
+    assert (code, err) == (130, "cdi-world: interrupted\n")
+    assert path.read_text() == "precious\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["t.jsonl"]  # no temporary left
+
+
+def test_record_replaces_the_file_at_the_end_keeping_its_mode(tmp_path: Path) -> None:
+    path = tmp_path / "t.jsonl"
+    path.write_text("old\n")
+    path.chmod(0o640)
+    assert _run("--record", str(path), "--novelty", "lightoff", "--oracle")[0] == 0
+    lines = path.read_text().splitlines()
+    assert lines and "old" not in lines and all(json.loads(line)["state"] for line in lines)
+    assert path.stat().st_mode & 0o777 == 0o640
+
+
+@pytest.mark.parametrize("option", ["--record", "--render"])
+def test_outputs_that_cannot_be_written_are_refused_before_running(
+    tmp_path: Path, option: str
+) -> None:
+    for target, why in [(tmp_path / "no" / "x", "the folder"), (tmp_path, "is a folder")]:
+        code, out, err = _run(option, str(target))
+        assert (code, out) == (2, "") and err.startswith(f"cdi-world: {target}") and why in err
+    code, _, err = _run(option, "-")
+    assert code == 2 and "name files" in err

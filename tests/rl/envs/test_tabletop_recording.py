@@ -144,10 +144,15 @@ def test_recorder_misuse_raises() -> None:
 
 def test_recorder_writes_and_closes_a_file(tmp_path: Path) -> None:
     path = tmp_path / "t.jsonl"
+    path.write_text("earlier recording\n")
     env = TransitionRecorder(make_tabletop(), path, Detector(), object_types=OBJECT_TYPES)
     run_plan(env, base_plan(), Detector(), goal=TASK_GOAL, seed=3)
+    assert path.read_text() == "earlier recording\n"  # replaced on close only: a crash keeps it
     env.close()
     assert len(path.read_text().splitlines()) == env.lines_written > 0
+    env.close()  # twice is harmless
+    with pytest.raises(InputError, match="is a folder"):
+        TransitionRecorder(make_tabletop(), tmp_path, Detector())
 
 
 @given(
