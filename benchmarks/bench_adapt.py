@@ -48,7 +48,7 @@ def _one(args: tuple[str, str, int, int, str, str | None]) -> dict[str, Any]:
     done = folder / "adapt.json"
     t0 = time.perf_counter()
     if not done.exists():
-        adapt(config, folder)
+        adapt(config, folder, overwrite=True)  # an interrupted run starts again
     data = json.loads(done.read_text())["novelties"][0]
     data["seed"] = seed
     data["wall_s"] = round(time.perf_counter() - t0, 1)

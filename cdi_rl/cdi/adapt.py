@@ -15,6 +15,9 @@ kept from one novelty to the next unless ``reset_between``. Everything goes to a
                            machine.json (the last imaginary plan's reward machine),
                            discovery.json (o_f, s_f, β, imagined plan, hypotheses, o_discovery),
                            transitions.jsonl (T_k: what the agent experienced)
+
+A folder that holds an earlier run (``config.toml`` or ``adapt.json``) is refused unless
+``overwrite``, which first removes that run's files (those above; nothing else).
 """
 
 from __future__ import annotations
@@ -25,6 +28,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import IO, Any
 
+from cdi_plan.exceptions import InputError
+from cdi_plan.io.files import write_text_atomic
 from cdi_rl.cdi.hybrid import HybridAgent, HybridResult
 from cdi_rl.cdi.knowledge import Knowledge
 from cdi_rl.cdi.run_files import RunFiles
@@ -32,8 +37,9 @@ from cdi_rl.configs import TrainConfig, config_to_dict
 from cdi_rl.envs.registry import load_world
 from cdi_rl.envs.world import World
 from cdi_rl.learning.curves import plot_curve
+from cdi_rl.learning.run_folder import ADAPT_MARKS, clear, holds_run
 
-__all__ = ["AdaptReport", "NoveltyReport", "adapt", "adapt_run"]
+__all__ = ["AdaptReport", "NoveltyReport", "adapt", "adapt_run", "prepare_folder"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -97,6 +103,7 @@ def adapt(
     reset_between: bool = False,
     progress: IO[str] | None = None,
     seed: int | None = None,
+    overwrite: bool = False,
 ) -> AdaptReport:
     """Adapt to each novelty in turn (see the module docstring).
 
@@ -104,12 +111,14 @@ def adapt(
         ``None``; ``task.failure_seed`` (or ``seed``) is the episode run.
     :param knowledge: the agent's starting knowledge (default: the known domain).
     :param reset_between: start every novelty from the starting knowledge.
-    :raises InputError: an unknown world or novelty.
+    :param overwrite: replace an earlier run in ``out`` (else it is refused).
+    :raises InputError: an unknown world or novelty; ``out`` holds an earlier run and
+        ``overwrite`` is false.
     """
     names = list(novelties) if novelties else [config.task.novelty]
     worlds = _worlds(config.task.world, names)
     folder = Path(out)
-    folder.mkdir(parents=True, exist_ok=True)
+    prepare_folder(folder, overwrite)
     from cdi_rl.learning.train import write_toml
 
     write_toml(config_to_dict(config), folder / "config.toml")
@@ -136,6 +145,32 @@ def adapt(
     return AdaptReport(tuple(reports))
 
 
+def prepare_folder(folder: Path, overwrite: bool = False) -> None:
+    """Make ``folder`` ready for a run: created, or emptied of an earlier run if ``overwrite``.
+
+    :raises InputError: it is not a folder, or holds an earlier run and ``overwrite`` is false.
+    """
+    if folder.exists() and not folder.is_dir():
+        raise InputError("is a file, not a folder: a run needs a folder", str(folder))
+    if holds_run(folder, ADAPT_MARKS):
+        if not overwrite:
+            raise InputError(
+                "the folder holds an earlier run: overwrite it (cdi-adapt --overwrite), or "
+                "choose another folder",
+                str(folder),
+            )
+        novelties = [d.name for d in folder.iterdir() if _novelty_folder(d)]
+        clear(folder, [*ADAPT_MARKS, *novelties])
+    folder.mkdir(parents=True, exist_ok=True)
+
+
+def _novelty_folder(path: Path) -> bool:
+    """Return whether ``path`` is a novelty's folder of a run (``knowledge/``, ``cdi-N/``)."""
+    if not path.is_dir() or path.is_symlink():
+        return False
+    return (path / "knowledge").is_dir() or any(path.glob("cdi-[0-9]*"))
+
+
 def adapt_run(config: TrainConfig, out: str | Path) -> list[dict[str, Any]]:
     """Adapt to ``config.task.novelty`` once and return CDI's evaluation rows (for sweeps).
 
@@ -149,7 +184,5 @@ def adapt_run(config: TrainConfig, out: str | Path) -> list[dict[str, Any]]:
 
 
 def _write_result(path: Path, reports: Sequence[NoveltyReport]) -> None:
-    from cdi_plan.io.files import write_text_atomic
-
     data = {"novelties": [r.to_json() for r in reports]}
     write_text_atomic(path, json.dumps(data, indent=1) + "\n")

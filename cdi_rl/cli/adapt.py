@@ -4,7 +4,7 @@
 
     cdi-adapt [--world tabletop] [--novelty locked[,lightoff,...]] [--method bimodel]
               [--steps 100000] [--seed 0] [--episode 0] [--config cfg.toml] [--out DIR]
-              [--knowledge DIR] [--reset-knowledge] [--no-progress]
+              [--overwrite] [--knowledge DIR] [--reset-knowledge] [--no-progress]
 
 Runs :func:`cdi_rl.cdi.adapt.adapt`: under each novelty (comma-separated: injected one after
 another, the knowledge kept unless ``--reset-knowledge``) the hybrid agent plans the task,
@@ -12,94 +12,121 @@ detects the failed operator, runs Curiosity-Driven Imagination, executes the dis
 finishes the task, then runs the same episode again with learning off. ``--knowledge DIR``
 starts from a knowledge folder an earlier run wrote (``OUT/<novelty>/knowledge``).
 
-Exit status: 0 the task was completed under every novelty, 1 it was not (the reason is
-printed, e.g. no operator discovered within the budget, or ``β`` unreachable even in
-imagination: the imaginary domain is in the run folder), 2 bad input (unknown world, novelty,
-method, config key; an unreadable knowledge folder; no Java for the planner).
+Options, the config file, the world and novelty names and the run folder are checked before
+torch, SB3 and unified-planning load. A folder holding an earlier run is refused unless
+``--overwrite`` (a CDI run cannot be resumed part-way).
 """
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import click
 
-from cdi_plan.exceptions import CdiError, InputError
-from cdi_rl.configs import METHODS, config_from_dict, load_config
+from cdi_plan.cli.common import NO_RESULT, OK, Failure, command, progress_option
+from cdi_rl.cli.options import (
+    SEED,
+    STEPS,
+    check_worlds,
+    config_option,
+    dependency_failure,
+    given,
+    progress_stream,
+    read_config,
+    refuse_earlier_run,
+)
+from cdi_rl.configs import METHODS, TrainConfig
+from cdi_rl.learning.run_folder import ADAPT_MARKS
+
+if TYPE_CHECKING:
+    from cdi_rl.cdi.adapt import AdaptReport
 
 __all__ = ["main"]
 
+_EXIT = (
+    "0 the task was completed under every novelty; 1 it was not (the reason is printed, e.g. "
+    "no operator discovered within the budget, or β unreachable even in imagination: the "
+    "imaginary domain is in the run folder); 2 bad input (an unknown world, novelty or method; "
+    "a config key or value; an earlier run in --out without --overwrite; an unreadable "
+    "knowledge folder; no Java for the planner; a missing dependency); 130 interrupted; 143 "
+    "terminated."
+)
+_DEFAULT = TrainConfig()
+_BUDGET = 100_000
 
-@click.command(context_settings={"help_option_names": ["-h", "--help"]})
-@click.option("--world", default=None, help="World name (default: tabletop).")
+
+@command("cdi-adapt", exit_status=_EXIT)
+@click.option("--world", default=_DEFAULT.task.world, help="World name.")
+@click.option("--novelty", default=_DEFAULT.task.novelty,
+              help="Novelty, or several joined by commas (injected in turn).")  # fmt: skip
+@click.option("--method", type=click.Choice(METHODS), default=_DEFAULT.method,
+              help="Reward preset.")  # fmt: skip
+@click.option("--steps", type=STEPS, default=_BUDGET, help="Env-step budget of each CDI run.")
+@click.option("--seed", type=SEED, default=_DEFAULT.seed, help="Seed of SAC and the ICM.")
+@click.option("--episode", type=SEED, default=_DEFAULT.task.failure_seed,
+              help="The task episode's seed (failure seed).")  # fmt: skip
+@config_option("[task], [sac], [icm], [rewards], [eval], [cdi]")
+@click.option("--out", type=click.Path(file_okay=False), default=None,
+              help="Run folder (default: runs/adapt-NOVELTIES).")  # fmt: skip
+@click.option("--overwrite", is_flag=True, help="Replace an earlier run in --out.")
 @click.option(
-    "--novelty", default=None,
-    help="Novelty, or several separated by commas (injected one after another). Default: locked.",
-)  # fmt: skip
-@click.option("--method", type=click.Choice(METHODS), default=None, help="Reward preset.")
-@click.option("--steps", type=int, default=None, help="Env-step budget of each CDI run.")
-@click.option("--seed", type=int, default=None, help="Seed of SAC and the ICM.")
-@click.option("--episode", type=int, default=None, help="The task episode's seed (failure seed).")
-@click.option(
-    "--config", "config_path", type=click.Path(dir_okay=False), default=None,
-    help="TOML file with [task], [sac], [icm], [rewards], [eval], [cdi] sections.",
-)  # fmt: skip
-@click.option("--out", type=click.Path(file_okay=False), default=None, help="Run folder.")
-@click.option(
-    "--knowledge", "knowledge_dir", type=click.Path(file_okay=False), default=None,
+    "--knowledge", "knowledge_dir", type=click.Path(exists=True, file_okay=False), default=None,
     help="Start from this knowledge folder (written by an earlier run).",
 )  # fmt: skip
 @click.option("--reset-knowledge", is_flag=True, help="Base knowledge for every novelty.")
-@click.option("--progress/--no-progress", default=True, help="Live display on stderr.")
+@progress_option
 def main(
-    world: str | None,
-    novelty: str | None,
-    method: str | None,
-    steps: int | None,
-    seed: int | None,
-    episode: int | None,
+    world: str,
+    novelty: str,
+    method: str,
+    steps: int,
+    seed: int,
+    episode: int,
     config_path: str | None,
     out: str | None,
+    overwrite: bool,
     knowledge_dir: str | None,
     reset_knowledge: bool,
-    progress: bool,
-) -> None:
-    """Adapt to novelties: discover the missing operator and the policy that executes it."""
-    names = [n.strip() for n in novelty.split(",") if n.strip()] if novelty else None
-    overrides: dict[str, Any] = {
-        "world": world, "method": method, "steps": steps, "seed": seed,
-        "novelty": names[0] if names else None,
-    }  # fmt: skip
-    if steps is None and config_path is None:
-        overrides["steps"] = 100_000
-    try:
-        if config_path is not None:
-            config = load_config(config_path, **overrides)
-        else:
-            config = config_from_dict({}, **overrides)
-        run = (
-            Path(out) if out else Path("runs") / f"adapt-{'-'.join(names or [config.task.novelty])}"
-        )
-        from cdi_rl.cdi.adapt import adapt  # torch, SB3 and unified-planning load only here
+    no_progress: bool,
+) -> int:
+    """Adapt to novelties: discover the missing operator and the policy that executes it.
+
+    An option not given takes the value of the --config file, else its default.
+    """
+    options = given(world=world, method=method, steps=steps, seed=seed, novelty=novelty)
+    names = [n.strip() for n in options.pop("novelty", "").split(",") if n.strip()]
+    if names:
+        options["novelty"] = names[0]
+    elif "novelty" in given(novelty=novelty):
+        raise Failure(f"--novelty {novelty!r} names no novelty")
+    config = read_config(config_path, options, {"steps": _BUDGET})
+    names = names or [config.task.novelty]
+    check_worlds(config.task.world, names)
+    run = Path(out) if out else Path("runs") / f"adapt-{'-'.join(names)}"
+    if not overwrite:
+        refuse_earlier_run(run, ADAPT_MARKS, "pass --overwrite")
+    try:  # torch, SB3 and unified-planning load here
+        from cdi_rl.cdi.adapt import adapt
         from cdi_rl.cdi.knowledge import Knowledge
         from cdi_rl.envs.registry import load_world
+    except ImportError as e:
+        raise dependency_failure(e) from None
+    knowledge = None
+    if knowledge_dir is not None:
+        world_view = load_world(config.task.world, config.task.novelty)
+        knowledge = Knowledge.load(Path(knowledge_dir), world_view.detector())
+    report = adapt(
+        config, run, names, knowledge=knowledge, reset_between=reset_knowledge,
+        progress=progress_stream(no_progress), seed=given(episode=episode).get("episode"),
+        overwrite=overwrite,
+    )  # fmt: skip
+    _print(report)
+    click.echo(f"run folder {run}")
+    return OK if report.success else NO_RESULT
 
-        knowledge = None
-        if knowledge_dir is not None:
-            world_view = load_world(config.task.world, config.task.novelty)
-            knowledge = Knowledge.load(Path(knowledge_dir), world_view.detector())
-        report = adapt(
-            config, run, names, knowledge=knowledge, reset_between=reset_knowledge,
-            progress=sys.stderr if progress else None, seed=episode,
-        )  # fmt: skip
-    except InputError as e:
-        click.echo(f"cdi-adapt: error: {e}", err=True)
-        sys.exit(2)
-    except CdiError as e:
-        click.echo(f"cdi-adapt: error: {e}", err=True)
-        sys.exit(2)
+
+def _print(report: AdaptReport) -> None:
     for n in report.novelties:
         r = n.result
         d = r.discoveries[-1] if r.discoveries else None
@@ -113,8 +140,6 @@ def main(
         )  # fmt: skip
         status = "completed" if r.success else f"FAILED ({r.message})"
         click.echo(f"{n.novelty}: task {status}, {how}{plan}{rerun}")
-    click.echo(f"run folder {run}")
-    sys.exit(0 if report.success else 1)
 
 
 if __name__ == "__main__":  # pragma: no cover
