@@ -10,19 +10,19 @@ finished ones are not re-run, interrupted ones resume from their checkpoint. At 
 ``DIR/results.csv``, ``DIR/summary.md`` and ``DIR/curves.png`` are written from every finished
 run; ``--report-only`` writes them from the runs finished so far and runs nothing. Pending runs
 start seed by seed (every world x novelty x method of the first seed, then the next seed), so a
-grid stopped part-way has the same seeds in every cell. Exit status: 0 every run finished, 1
-some run failed (``DIR/failures.log`` has the tracebacks), 2 bad input (the file, a key, a
-name; a missing optional dependency), 130 interrupted (run again to resume).
+grid stopped part-way has the same seeds in every cell. A line on standard error reports each
+run as it ends.
 """
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import click
 
-from cdi_plan.exceptions import InputError
+from cdi_plan.cli.common import INTERRUPTED, NO_RESULT, Failure, command
+from cdi_plan.io.files import write_text_atomic
+from cdi_rl.cli.options import dependency_failure
 from cdi_rl.experiments.backends import BACKENDS, run_specs
 from cdi_rl.experiments.grid import Experiment, load_experiment
 from cdi_rl.experiments.report import write_report
@@ -39,11 +39,18 @@ from cdi_rl.experiments.spec import RunSpec
 __all__ = ["main", "pending_runs"]
 
 
-@click.command(context_settings={"help_option_names": ["-h", "--help"]})
+_EXIT = (
+    "0 every run finished; 1 some run failed (DIR/failures.log has the tracebacks); 2 bad "
+    "input (the file, a key, a name; a missing optional dependency); 130 interrupted (run the "
+    "same command again to resume); 143 terminated (likewise)."
+)
+
+
+@command("cdi-experiment", exit_status=_EXIT)
 @click.argument("experiment", type=click.Path(dir_okay=False))
 @click.option("--out", type=click.Path(file_okay=False), default=None,
-              help="Output folder (default: runs/<name>).")  # fmt: skip
-@click.option("--backend", type=click.Choice(BACKENDS), default="local", show_default=True,
+              help="Output folder (default: runs/NAME).")  # fmt: skip
+@click.option("--backend", type=click.Choice(BACKENDS), default="local",
               help="local processes, or Ray tasks.")  # fmt: skip
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Parallel runs (default: the usable cores).")  # fmt: skip
@@ -59,29 +66,28 @@ def main(
     address: str | None,
     dry_run: bool,
     report_only: bool,
-) -> None:
+) -> int | None:
     """Run the grid of EXPERIMENT (a TOML file) and write results.csv, summary.md, curves.png."""
+    exp = load_experiment(experiment)
+    root = Path(out) if out else Path("runs") / exp.name
+    if dry_run:
+        _list(exp, root)
+        return None
     try:
-        exp = load_experiment(experiment)
-        root = Path(out) if out else Path("runs") / exp.name
-        if dry_run:
-            _list(exp, root)
-            return
         failures = [] if report_only else _run(exp, root, backend, workers, address)
         results = [r for r in (read_result(s, root) for s in exp.runs) if r is not None]
         paths = write_report(exp, results, root)
-    except (InputError, ImportError) as e:
-        click.echo(f"cdi-experiment: error: {e}", err=True)
-        sys.exit(2)
+    except ImportError as e:
+        raise dependency_failure(e) from None
     except KeyboardInterrupt:
-        click.echo("cdi-experiment: interrupted; run the same command again to resume", err=True)
-        sys.exit(130)
+        raise Failure("interrupted; run the same command again to resume", INTERRUPTED) from None
     click.echo(f"{len(results)} of {len(exp.runs)} runs finished; wrote "
                + ", ".join(str(p) for p in paths))  # fmt: skip
     if failures:
         click.echo(f"cdi-experiment: {len(failures)} run(s) failed; see {root / 'failures.log'}",
                    err=True)  # fmt: skip
-        sys.exit(1)
+        return NO_RESULT
+    return None
 
 
 def _list(exp: Experiment, root: Path) -> None:
@@ -126,7 +132,7 @@ def _run(
     if failures:
         root.mkdir(parents=True, exist_ok=True)
         text = "\n".join(f"== {f.spec.label()}: {f.message}\n{f.detail}" for f in failures)
-        (root / "failures.log").write_text(text + "\n", encoding="utf-8")
+        write_text_atomic(root / "failures.log", text + "\n")
     return failures
 
 

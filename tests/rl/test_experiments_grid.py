@@ -95,11 +95,11 @@ def test_cli_bad_input_is_one_line_and_exit_2(tmp_path: Path) -> None:
     result = CliRunner().invoke(main, [str(path), "--dry-run"])
     assert result.exit_code == 2
     assert result.stderr.strip().splitlines() == [
-        f"cdi-experiment: error: {path}:8: unknown key 'n_evals'; known: name, worlds, "
+        f"cdi-experiment: {path}:8: unknown key 'n_evals'; known: name, worlds, "
         "novelties, methods, seeds, budget, eval_every, n_eval, threshold, train, overrides"
     ]
     missing = CliRunner().invoke(main, [str(tmp_path / "none.toml")])
-    assert missing.exit_code == 2 and "cannot read experiment" in missing.stderr
+    assert missing.exit_code == 2 and "none.toml: cannot read the file" in missing.stderr
 
 
 def test_dry_run_lists_the_runs(tmp_path: Path) -> None:
