@@ -110,17 +110,18 @@ def main(
         from cdi_rl.cdi.adapt import adapt
         from cdi_rl.cdi.knowledge import Knowledge
         from cdi_rl.envs.registry import load_world
+
+        knowledge = None
+        if knowledge_dir is not None:
+            world_view = load_world(config.task.world, config.task.novelty)
+            knowledge = Knowledge.load(Path(knowledge_dir), world_view.detector())
+        report = adapt(
+            config, run, names, knowledge=knowledge, reset_between=reset_knowledge,
+            progress=progress_stream(no_progress), seed=given(episode=episode).get("episode"),
+            overwrite=overwrite,
+        )  # fmt: skip
     except ImportError as e:
         raise dependency_failure(e) from None
-    knowledge = None
-    if knowledge_dir is not None:
-        world_view = load_world(config.task.world, config.task.novelty)
-        knowledge = Knowledge.load(Path(knowledge_dir), world_view.detector())
-    report = adapt(
-        config, run, names, knowledge=knowledge, reset_between=reset_knowledge,
-        progress=progress_stream(no_progress), seed=given(episode=episode).get("episode"),
-        overwrite=overwrite,
-    )  # fmt: skip
     _print(report)
     click.echo(f"run folder {run}")
     return OK if report.success else NO_RESULT

@@ -87,13 +87,13 @@ def main(
     check_pickplace(config.task)
     try:
         from cdi_rl.learning.train import RunInterrupted, train  # torch and SB3 load here
-    except ImportError as e:
-        raise dependency_failure(e) from None
-    try:
+
         result = train(
             config, run, resume=resume, progress=progress_stream(no_progress),
             tensorboard=tensorboard,
         )  # fmt: skip
+    except ImportError as e:
+        raise dependency_failure(e) from None
     except RunInterrupted as e:
         raise Failure(
             f"interrupted: checkpoint at step {e.step} written; go on with: cdi-train --resume "

@@ -319,3 +319,12 @@ def test_a_signal_writes_a_checkpoint_that_resumes(
     code, stdout, stderr = run_cli("--resume", "--out", str(out), "--steps", str(step + 30))
     assert code == 0, stderr
     assert f"sac on locked: {step + 30} steps (resumed from step {step})" in stdout
+
+
+def test_a_missing_dependency_is_one_line_exit_2(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setitem(sys.modules, "cdi_rl.learning.train", None)  # as if SB3 were missing
+    code, _, stderr = run_cli("--out", str(tmp_path / "run"))
+    assert code == 2 and stderr.startswith("cdi-train: import of cdi_rl.learning.train halted")
+    assert stderr.count("\n") == 1
