@@ -234,11 +234,12 @@ def _render(trail: _Trail, path: Path, title: str) -> None:
     with tempfile.TemporaryDirectory() as folder:
         draft = Path(folder) / path.name
         if hasattr(base, "save_picture"):
-            drawn = Path(base.save_picture(draft, title))
+            base.save_picture(draft, title)
         elif isinstance(base, TabletopEnv):
-            drawn = Path(render_world(base, draft, trail.points, title))
+            render_world(base, draft, trail.points, title)
         else:
             raise InputError(f"--render cannot draw the world {type(base).__name__}")
+        (drawn,) = Path(folder).iterdir()  # the drawer may add a suffix (.png)
         target = path.with_name(drawn.name)
         with atomic_output(target) as f:
             f.buffer.write(drawn.read_bytes())

@@ -125,3 +125,11 @@ def test_outputs_that_cannot_be_written_are_refused_before_running(
         assert (code, out) == (2, "") and err.startswith(f"cdi-world: {target}") and why in err
     code, _, err = _run(option, "-")
     assert code == 2 and "name files" in err
+
+
+def test_render_without_a_suffix_writes_the_png_it_names(tmp_path: Path) -> None:
+    pytest.importorskip("matplotlib")
+    code, out, _ = _run("--render", str(tmp_path / "pic"))
+    assert code == 0 and out.endswith(f"picture: {tmp_path / 'pic.png'}\n")
+    assert [p.name for p in tmp_path.iterdir()] == ["pic.png"]
+    assert (tmp_path / "pic.png").read_bytes()[:4] == b"\x89PNG"
