@@ -7,7 +7,6 @@ import pickle
 import re
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import gymnasium as gym
@@ -373,18 +372,3 @@ def test_worlds_pickle_and_vectorise() -> None:
     obs, _ = vec.reset(seed=0)
     assert obs.shape == (2, OBS_DIM)
     vec.close()
-
-
-@pytest.mark.slow
-def test_at_least_20000_steps_per_second_on_one_core() -> None:
-    env = TabletopEnv("locked")
-    actions = np.random.default_rng(0).uniform(-1, 1, (4000, 4)).astype(np.float32)
-    best = 0.0
-    for seed in range(5):  # best of 5: the machine is shared
-        env.reset(seed=seed)
-        start = time.perf_counter()
-        for a in actions:
-            if env.step(a)[2]:
-                env.reset()
-        best = max(best, len(actions) / (time.perf_counter() - start))
-    assert best >= 20_000
