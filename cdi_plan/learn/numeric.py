@@ -1,24 +1,14 @@
-"""The numeric preconditions one operator's observations support.
+"""The numeric preconditions one operator's observations support (docs/learning.md).
 
-Preconditions are chosen to generalise beyond the training range. For every fluent ``x`` of the
-operator that some action changes (*dynamic*; a bound on a fluent no action changes would only
-copy the problem's value), and for each direction (lower, upper), the candidates are the plain
-bound ``x >= min`` / ``x <= max`` and the relational bounds ``x ± y >= m`` / ``x ± y <= M`` with
-``y`` another fluent of the operator or a product of two, the bounds taken from the pre-states.
-Candidates are chosen greedily, the one with the most evidence first: were it not a
-precondition, the observed states would show at least ``min_evidence`` executions beyond it, and
-show none, or a failed execution violates it (see :meth:`_Scorer.scores`). A bound whose constant
-is a value taken from the data (``x <= 7``, ``d + x >= -17``) must show ``ln K`` more, ``K`` the
-number of such candidates, since chance alone lets a few of many pass (:func:`_allowance`); a
-relation (bound 0, ``x + y >= d``) needs ``min_evidence``. Once all are chosen, a bound without
-enough evidence given all the others is dropped again (:func:`_prune`). Without such evidence a
-direction stays unbounded, with one exception: a relational *guard* (a relation between fluents
-the operator does not change) whose other side the walks went past without executing the
-operator there is closed at the farthest executed value (:func:`_far_sides`).
-
-``safe`` mode instead keeps every bound that holds on the data (box and pairwise sums and
-differences of all fluents: an octagon around the observed pre-states, in the spirit of N-SAM's
-convex hull).
+For every fluent the operator's actions change and each direction, the candidates are the plain
+bound (``x >= min``, ``x <= max``) and the relational ones (``x ± y >= m``, ``y`` another fluent
+or a product of two), taken from the pre-states. They are chosen greedily, most evidence first
+(:meth:`_Scorer.scores`): executions beyond the bound the data would show, or failed executions
+it explains; a constant taken from the data needs ``ln K`` more (:func:`_allowance`); a bound
+without enough evidence given the others is dropped again (:func:`_prune`); a relational guard
+whose other side the walks passed without executing is closed at the farthest executed value
+(:func:`_far_sides`). ``safe`` mode keeps every bound that holds on the data (an octagon, in the
+spirit of N-SAM's convex hull).
 """
 
 from __future__ import annotations
@@ -30,6 +20,7 @@ from fractions import Fraction
 
 import numpy as np
 
+from cdi_plan.learn.numeric_canonical import merge_equalities, orientation_key
 from cdi_plan.learn.numeric_fit import feature_matrix, monomial_columns
 from cdi_plan.learn.numeric_rows import Values, common_features
 from cdi_plan.model import Atom
@@ -502,23 +493,5 @@ def _finish(
     for cand, bound in chosen:
         expr = Expr.of([(monos[j], c) for j, c in cand.coefs]) + Expr.constant(-bound)
         cond = NumericCondition(expr, cand.op)  # type: ignore[arg-type]
-        out.setdefault(_key(cond), cond)
-    return tuple(sorted(_equalities(list(out.values())), key=str))
-
-
-def _equalities(conds: list[NumericCondition]) -> list[NumericCondition]:
-    """Merge ``e >= 0`` and ``e <= 0`` into ``e = 0`` (``(= (x ?a) (x ?t))``)."""
-    upper = {_key(c)[0] for c in conds if _key(c)[1] == "<="}
-    lower = {_key(c)[0] for c in conds if _key(c)[1] == ">="}
-    both = upper & lower
-    out = [c for c in conds if _key(c)[0] not in both]
-    for expr in sorted(both, key=str):
-        out.append(NumericCondition(expr, "="))
-    return out
-
-
-def _key(cond: NumericCondition) -> tuple[Expr, str]:
-    """Identify ``e >= 0`` with ``-e <= 0``."""
-    flip = {">=": "<=", "<=": ">=", ">": "<", "<": ">", "=": "="}
-    neg = (-cond.expr, flip[cond.op])
-    return min((cond.expr, cond.op), neg, key=lambda k: (str(k[0]), k[1]))
+        out.setdefault(orientation_key(cond), cond)
+    return tuple(sorted(merge_equalities(list(out.values())), key=str))
