@@ -20,8 +20,14 @@ from typing import Any
 
 from unified_planning.engines.sequential_simulator import UPSequentialSimulator
 from unified_planning.exceptions import UPException
+from unified_planning.plans import ActionInstance
 
-from cdi_plan.planning.solving import _learned_problem, _plan  # the solving check's own steps
+from cdi_plan.exceptions import PlanningError
+from cdi_plan.io.pddl_read import read_pddl_domain
+from cdi_plan.model import State
+from cdi_plan.planning.result import PlanStatus
+from cdi_plan.planning.solving import _Check  # the solving check's own steps
+from cdi_plan.planning.up_adapter import solve_up_problem
 from cdi_plan.planning.walk import _fluent_keys, _literal_holds, _ProblemSim
 
 __all__ = ["Realisation", "realise"]
@@ -49,13 +55,21 @@ def realise(learned: Path, true: Path, problem: Path, timeout: float) -> Realisa
     """Plan ``problem`` with the learned domain and check every step against the true domain."""
     start = time.perf_counter()
     try:
-        imagined = _learned_problem(learned, true, problem)
+        check = _Check(learned, true, read_pddl_domain(true), "enhsp", timeout)
+        imagined = check._learned_problem(problem)
     except Exception as e:  # an unreadable learned domain is a failure of the learner
         return Realisation("error", message=f"{type(e).__name__}: {str(e)[:120]}")
-    status, plan, message = _plan(imagined, "enhsp", timeout)
-    if plan is None:
-        return Realisation(status.value, message=message, seconds=time.perf_counter() - start)
-    steps = list(plan.actions)
+    try:
+        answer = solve_up_problem("enhsp", imagined, timeout)
+    except PlanningError as e:
+        return Realisation("error", message=str(e)[:120], seconds=time.perf_counter() - start)
+    if answer.status is not PlanStatus.FOUND:
+        seconds = time.perf_counter() - start
+        return Realisation(answer.status.value, message=answer.message, seconds=seconds)
+    steps = [
+        ActionInstance(imagined.action(a.name), [imagined.object(o) for o in a.args])
+        for a in answer.actions
+    ]
     try:
         predicted, known = _predicted(imagined, steps)
         done, why = _follow(_ProblemSim(true, problem), predicted, known)
@@ -74,12 +88,13 @@ def _predicted(problem: Any, steps: list[Any]) -> tuple[list[dict[str, Any]], se
     for step in steps:
         state = sim.apply(state, step.action, step.actual_parameters)
         out.append(_snapshot(state, keys))
-    return out, {k for k, _ in keys}
+    return out, {str(k) for k, _ in keys}
 
 
-def _snapshot(state: Any, keys: list[tuple[str, Any]]) -> dict[str, Any]:
+def _snapshot(state: Any, keys: list[tuple[Any, Any]]) -> dict[str, Any]:
     out: dict[str, Any] = {}
-    for key, fluent in keys:
+    for atom, fluent in keys:
+        key = str(atom)
         value = state.get_value(fluent)
         if value.is_bool_constant():
             if value.bool_constant_value():
@@ -89,10 +104,17 @@ def _snapshot(state: Any, keys: list[tuple[str, Any]]) -> dict[str, Any]:
     return out
 
 
+def values_of(state: State) -> dict[str, Any]:
+    """Return a state as ``{atom text: True or its number}`` (what the comparisons read)."""
+    out: dict[str, Any] = {str(a): True for a in state.facts}
+    out.update({str(f): v for f, v in state.fluents.items()})
+    return out
+
+
 def _follow(true: _ProblemSim, predicted: list[dict[str, Any]], known: set[str]) -> tuple[int, str]:
     """Return how many steps some true action realises in a row, and why the next fails."""
     state = true.sim.get_initial_state()
-    values = true.snapshot(state)
+    values = values_of(true.snapshot(state))
     if not _same(values, predicted[0], known):
         return 0, "the learned problem's initial state differs from the true one"
     for i, target in enumerate(predicted[1:]):
@@ -100,7 +122,7 @@ def _follow(true: _ProblemSim, predicted: list[dict[str, Any]], known: set[str])
         if successor is None:
             return i, f"step {i + 1}: no true action leads there"
         state = successor
-        values = true.snapshot(state)
+        values = values_of(true.snapshot(state))
     return len(predicted) - 1, ""
 
 
@@ -108,14 +130,15 @@ def _realising(
     true: _ProblemSim, state: Any, values: dict[str, Any], target: dict[str, Any], known: set[str]
 ) -> Any:
     """Return the true successor equal to ``target``, or ``None``."""
+    facts = true.snapshot(state).facts
     for action, params, names in true.groundings:
-        if not all(_literal_holds(lit, names, values) for lit in true.literals[action]):
+        if not all(_literal_holds(lit, names, facts) for lit in true.literals[action]):
             continue
         try:
             nxt = true.sim.apply(state, action, params)
         except UPException:
             nxt = None
-        if nxt is not None and _same(true.snapshot(nxt), target, known):
+        if nxt is not None and _same(values_of(true.snapshot(nxt)), target, known):
             return nxt
     return None
 
