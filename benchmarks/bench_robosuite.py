@@ -20,8 +20,9 @@ from typing import Any
 
 import numpy as np
 
-from cdi_rl.envs import Detector, base_plan, make_world, oracle_plan, robosuite_env, run_plan
+from cdi_rl.envs import Detector, base_plan, make_world, oracle_plan, run_plan
 from cdi_rl.envs.pickplace.operators import TASK_GOAL
+from cdi_rl.envs.robosuite import env as robosuite_env
 from cdi_rl.envs.robosuite.controllers import RobosuiteControllers
 from cdi_rl.envs.robosuite.layout import ROBOSUITE_WORLD, RobosuiteConfig
 
