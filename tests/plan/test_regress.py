@@ -13,8 +13,9 @@ def atoms(*names: str) -> frozenset:  # type: ignore[type-arg]
 
 def test_before_a_repair_the_rest_of_the_plan_still_needs_what_the_repair_does_not_give() -> None:
     # β of "move through d2": in east, d2 open, still holding the parcel (drop needs it)
-    beta = Goal(atoms("in(robot,east)", "open(d2)", "holding(robot,parcel)"),
-                atoms("in(robot,mid)"))
+    beta = Goal(
+        atoms("in(robot,east)", "open(d2)", "holding(robot,parcel)"), atoms("in(robot,mid)")
+    )
     # the confirmed repair: move through d2 works once d2 is not locked
     pre, neg = atoms("in(robot,mid)", "connects(d2,mid,east)"), atoms("locked(d2)")
     add, delete = atoms("in(robot,east)", "open(d2)"), atoms("in(robot,mid)")
