@@ -22,7 +22,7 @@ import numpy as np
 
 from cdi_plan.domain import Domain
 from cdi_plan.exceptions import InputError
-from cdi_plan.model import Atom, State
+from cdi_plan.model import Atom, State, parse_atom
 from cdi_plan.planning.protocol import PlanFunction
 from cdi_plan.problem import Problem
 from cdi_plan.regress import regress
@@ -149,8 +149,13 @@ class HybridAgent:
     def _executor(self, action: Atom) -> Executor:
         if action.name in self.knowledge.learned:
             return self.knowledge.learned[action.name]
-        origin = self.knowledge.repairs.get(action.name, action.name)  # a repair: its original
-        ex = self.world.executor(Atom(origin, action.args))
+        origin = self.knowledge.repairs.get(action.name)  # a repair: its original grounding
+        if origin is None:
+            ex = self.world.executor(action)
+        elif origin.startswith("("):
+            ex = self.world.executor(parse_atom(origin))
+        else:  # an operator name (knowledge saved before the grounding was kept)
+            ex = self.world.executor(Atom(origin, action.args))
         if ex is None:
             raise InputError(f"no executor for {action}: the domain's operator has none")
         return ex
@@ -306,4 +311,4 @@ class HybridAgent:
         ruled_out = failed if result.status != "not_applicable" else None
         self.knowledge.add(ruled_out, operator, ex, types)
         if discovery.repair is not None:
-            self.knowledge.add_repair(discovery.repair, failed.name, types)
+            self.knowledge.add_repair(discovery.repair, str(failed), types)

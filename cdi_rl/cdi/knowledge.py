@@ -38,8 +38,9 @@ class Knowledge:
     :ivar domain: the known domain with failed groundings ruled out and discovered operators.
     :ivar learned: discovered operator name -> its executor.
     :ivar repairs: repaired operator name (a failed grounding with the preconditions it was
-        found to need, ``reach_drop-if-not-locked-door``) -> the known operator whose executor
-        runs it.
+        found to need, ``reach_drop-if-not-locked-door``) -> the failed grounding whose
+        executor runs it (``(reach_drop gripper can pick_bin drop_bin)``; an operator name in
+        folders saved before).
     """
 
     domain: Domain
@@ -82,7 +83,7 @@ class Knowledge:
             self.learned[operator.name] = executor
 
     def add_repair(self, operator: Operator, origin: str, object_types: Mapping[str, str]) -> None:
-        """Add a repaired grounding, run by the executor of the known operator ``origin``."""
+        """Add a repaired grounding, run by the executor of the known grounding ``origin``."""
         self.add(None, operator, None, object_types)
         self.repairs[operator.name] = origin
 

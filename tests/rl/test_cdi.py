@@ -444,3 +444,19 @@ def test_knowledge_copies_keep_the_repairs() -> None:
     k = Knowledge(read_domain(DOMAIN_FILE), repairs={"reach_drop-if-not-locked-door": "reach_drop"})
     c = k.copy()
     assert c.repairs == k.repairs and c.repairs is not k.repairs and c.domain == k.domain
+
+
+def test_a_repair_runs_on_the_executor_of_its_own_grounding_in_any_world() -> None:
+    from cdi_plan.imagine.hypotheses import hypothesis_operator
+    from cdi_rl.cdi.knowledge import Knowledge
+
+    world = load_world("rooms", "locked")
+    failed = parse_atom("(move robot mid east d2)")
+    known = world.known_domain.operator("move")
+    repair = hypothesis_operator(known, failed, (parse_atom("(locked d2)"), False),
+                                 name="move-if-not-locked-d2", extra_cost=0)  # fmt: skip
+    knowledge = Knowledge(world.known_domain)
+    knowledge.add_repair(repair, str(failed), world.object_types)
+    agent = HybridAgent(tiny("locked"), world, knowledge)  # type: ignore[arg-type]
+    ex = agent._executor(parse_atom("(move-if-not-locked-d2)"))
+    assert ex is world.executor(failed) and ex.action == failed
