@@ -1,8 +1,8 @@
 """Planning problems as immutable values: typed objects, an initial state, a goal, a metric.
 
-A :class:`Problem` pairs with a :class:`~cdi_plan.domain.Domain`; :mod:`cdi_plan.io.pddl_files`
-reads and writes both as PDDL. Goals are conjunctions of positive and negative ground atoms and
-numeric comparisons of a ground fluent with a constant.
+A :class:`Problem` pairs with a :class:`~cdi_plan.domain.Domain`; :mod:`cdi_plan.io.pddl_read`
+reads both from PDDL, :mod:`cdi_plan.io.pddl_write` prints them. Goals are conjunctions of
+positive and negative ground atoms and numeric comparisons of a ground fluent with a constant.
 """
 
 from __future__ import annotations
@@ -77,6 +77,19 @@ class Goal:
             and self.negative.isdisjoint(state.facts)
             and all(c.holds(state) for c in self.numeric)
         )
+
+    def __call__(self, state: State) -> bool:
+        """Return whether ``state`` satisfies every condition (:meth:`satisfied`).
+
+        A goal is then the test of an executor: its initiation or termination condition.
+        """
+        return self.satisfied(state)
+
+    def __str__(self) -> str:
+        lits = [str(a) for a in sorted(self.positive)]
+        lits += [f"(not {a})" for a in sorted(self.negative)]
+        lits += [str(c) for c in self.numeric]
+        return "(and " + " ".join(lits) + ")" if len(lits) != 1 else lits[0]
 
     def unsatisfied(self, state: State) -> list[str]:
         """Return the conditions ``state`` violates, printed (``(not (p a))`` for negatives)."""

@@ -12,6 +12,8 @@ is cheap.
 from __future__ import annotations
 
 import dataclasses
+import math
+import re
 import types
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, is_dataclass
@@ -19,6 +21,8 @@ from pathlib import Path
 from typing import Any, Literal, TypeVar, Union, get_args, get_origin, get_type_hints
 
 from cdi_plan.exceptions import InputError
+from cdi_plan.io.toml import key_line, read_toml
+from cdi_rl.presets import method_section
 
 __all__ = [
     "METHODS",
@@ -36,9 +40,9 @@ __all__ = [
     "method_rewards",
 ]
 
-Method = Literal["sac", "icm", "prm", "bimodel"]
+Method = Literal["sac", "icm", "prm", "bimodel", "bimodel-paper"]
 """The learning methods: plain SAC, SAC + curiosity, SAC + plan reward machine, both."""
-METHODS: tuple[str, ...] = ("sac", "icm", "prm", "bimodel")
+METHODS: tuple[str, ...] = ("sac", "icm", "prm", "bimodel", "bimodel-paper")
 
 Combine = Literal["paper", "sum", "extrinsic", "intrinsic"]
 Shaping = Literal["none", "machine", "dense"]
@@ -72,6 +76,8 @@ class ICMConfig:
     def __post_init__(self) -> None:
         _check(0.0 <= self.beta <= 1.0, "icm.beta must lie in [0, 1]")
         _check(self.feature_dim > 0, "icm.feature_dim must be positive")
+        _check(min(self.encoder_hidden + self.model_hidden, default=1) > 0,
+               "icm.encoder_hidden and icm.model_hidden: layer sizes must be positive")  # fmt: skip
         _check(self.learning_rate > 0, "icm.learning_rate must be positive")
         _check(self.eta >= 0 and self.clip >= 0, "icm.eta and icm.clip may not be negative")
         _check(self.update_every >= 1, "icm.update_every must be at least 1")
@@ -108,8 +114,17 @@ class SACConfig:
     thread is ~30x faster than two on a loaded 2-core machine for these small nets."""
 
     def __post_init__(self) -> None:
-        _check(self.batch_size > 0 and self.buffer_size > 0, "sac sizes must be positive")
+        _check(self.learning_rate > 0, "sac.learning_rate must be positive")
+        _check(self.batch_size > 0, "sac.batch_size must be positive")
+        _check(self.buffer_size > 0, "sac.buffer_size must be positive")
+        _check(self.learning_starts >= 0, "sac.learning_starts may not be negative")
+        _check(0 < self.tau <= 1, "sac.tau must lie in (0, 1]")
         _check(0 < self.gamma <= 1, "sac.gamma must lie in (0, 1]")
+        _check(self.train_freq >= 1, "sac.train_freq must be at least 1")
+        _check(self.gradient_steps >= 1 or self.gradient_steps == -1,
+               "sac.gradient_steps must be at least 1 (-1: as many as the env steps)")  # fmt: skip
+        _check(_entropy_ok(self.ent_coef), "sac.ent_coef must be 'auto', 'auto_X' or X, X > 0")
+        _check(min(self.net_arch, default=1) > 0, "sac.net_arch: layer sizes must be positive")
         _check(self.torch_threads >= 0, "sac.torch_threads may not be negative")
 
 
@@ -169,6 +184,13 @@ class RewardsConfig:
         )
 
 
+MAX_SEED = 2**32 - 1
+"""The largest seed (NumPy's limit, which SB3 seeds)."""
+
+POOL_TRIES = 10
+"""Reset seeds tried per failure state wanted (``cdi_rl.cdi.failures.TRIES``)."""
+
+
 @dataclass(frozen=True, slots=True)
 class TaskConfig:
     """The task: the failed operator of a novelty, started in the failure state."""
@@ -178,14 +200,33 @@ class TaskConfig:
     novelty: str = "locked"
     """The novelty injected."""
     failure_seed: int = 0
-    """Seed of the base-plan episode whose failure state ``s_f`` every episode starts from."""
+    """Seed of the base-plan episode whose failure state ``s_f`` the agent meets (and, without
+    a ``pool``, every training episode starts from)."""
     horizon: int = 100
     """Steps per episode (time-limit truncation)."""
     record: bool = True
     """Record the symbolic transitions experienced (``transitions.jsonl``, for the learner)."""
+    pool: int = 0
+    """Failure states sampled from other episodes for CDI to train from (``cdi_rl.cdi.failures``;
+    training episodes reset into uniform draws); 0: every episode starts in ``s_f``."""
+    held_out: int = 0
+    """Held-out failure states every evaluation runs once from (the same for every method and
+    learning seed; disjoint from the pool); 0: evaluate from ``s_f``."""
+    pool_seed: int = 1_000
+    """First reset seed of the pool's episodes (seeds ``pool_seed, pool_seed + 1, ...``)."""
+    held_out_seed: int = 100_000
+    """First reset seed of the held-out episodes."""
 
     def __post_init__(self) -> None:
         _check(self.horizon > 0, "task.horizon must be positive")
+        _check(self.pool >= 0 and self.held_out >= 0, "task.pool and task.held_out must be >= 0")
+        _check(min(self.pool_seed, self.held_out_seed, self.failure_seed) >= 0, "negative seed")
+        pool = range(self.pool_seed, self.pool_seed + POOL_TRIES * self.pool)
+        held = range(self.held_out_seed, self.held_out_seed + POOL_TRIES * self.held_out)
+        _check(not (set(pool) & set(held)), f"task.pool_seed and task.held_out_seed ranges "
+               f"overlap: the pool tries seeds {pool.start}-{pool.stop - 1}, the held-out set "
+               f"{held.start}-{held.stop - 1}")  # fmt: skip
+        _check(self.failure_seed not in held, "task.failure_seed is one of the held-out seeds")
 
 
 @dataclass(frozen=True, slots=True)
@@ -230,7 +271,7 @@ class CDIConfig:
     slots: int = 10
     """Width of the machine one-hot: the longest imagined plan used has ``slots - 2`` steps."""
     hypotheses: bool = True
-    """Offer the failed operator's imagined repairs (``cdi_plan.hypotheses``)."""
+    """Offer the failed operator's imagined repairs (``cdi_plan.imagine.hypotheses``)."""
     delegate_repairs: bool = True
     """Once a repair is confirmed, learn only to reach its preconditions: ``o_f``'s executor
     runs the rest (``o_discovery`` prepares the repaired operator, both join the domain)."""
@@ -249,7 +290,7 @@ class CDIConfig:
     """The engine tried when ``planner`` times out (``""``: none)."""
     explore: Literal["landmarks", "none"] = "landmarks"
     """``"landmarks"``: before learning, poke every perceived landmark from ``s_f``
-    (:mod:`cdi_rl.exploration`; the steps count towards the budget); ``"none"``: curiosity
+    (:mod:`cdi_rl.cdi.exploration`; the steps count towards the budget); ``"none"``: curiosity
     alone."""
 
     def __post_init__(self) -> None:
@@ -286,18 +327,7 @@ class TrainConfig:
     def __post_init__(self) -> None:
         _check(self.method in METHODS, f"method must be one of {', '.join(METHODS)}")
         _check(self.steps > 0, "steps must be positive")
-
-
-_PRESETS: dict[str, dict[str, Any]] = {
-    "sac": {"machine": "goal", "combine": "extrinsic", "curiosity": False, "crm": False,
-            "shaping": "none"},
-    "icm": {"machine": "goal", "combine": "paper", "curiosity": True, "crm": False,
-            "shaping": "none"},
-    "prm": {"machine": "plan", "combine": "extrinsic", "curiosity": False, "crm": True,
-            "shaping": "dense"},
-    "bimodel": {"machine": "plan", "combine": "paper", "curiosity": True, "crm": True,
-                "shaping": "dense"},
-}  # fmt: skip
+        _check(0 <= self.seed <= MAX_SEED, f"'seed' must lie in [0, {MAX_SEED}], not {self.seed}")
 
 
 def method_rewards(method: str, overrides: Mapping[str, Any] | None = None) -> RewardsConfig:
@@ -305,10 +335,7 @@ def method_rewards(method: str, overrides: Mapping[str, Any] | None = None) -> R
 
     :raises InputError: an unknown method or key.
     """
-    if method not in _PRESETS:
-        raise InputError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
-    data = {**_PRESETS[method], **(overrides or {})}
-    return _build(RewardsConfig, data, "rewards", None)
+    return _build(RewardsConfig, method_section(method, "rewards", overrides), "rewards", None)
 
 
 def config_from_dict(
@@ -317,7 +344,8 @@ def config_from_dict(
     """Build a :class:`TrainConfig` from nested mappings (as TOML gives).
 
     ``overrides`` (``method``, ``steps``, ``seed``, ``novelty``, ``world``; ``None`` values
-    ignored) win over ``data``. The method's reward preset is applied under ``[rewards]``.
+    ignored) win over ``data``. The method's presets are applied under ``[rewards]`` and
+    ``[cdi]`` (:data:`AIDS`); the config's own keys win over them.
 
     :raises InputError: an unknown key or a value of the wrong type, named with its section.
     """
@@ -329,45 +357,28 @@ def config_from_dict(
     top.update({k: v for k, v in overrides.items() if v is not None})
     method = top.get("method", _default("method"))
     built = {k: v for k, v in top.items() if k not in sections}
-    for name in sections - {"rewards"}:
-        if name in top:
-            built[name] = _build(_section_type(name), _table(top[name], name, path), name, path)
-    rewards = _table(top.get("rewards", {}), "rewards", path)
     if method not in METHODS:
         raise InputError(f"unknown method {method!r}; known: {', '.join(METHODS)}", path=path)
-    try:
-        built["rewards"] = method_rewards(method, rewards)
-    except InputError as e:
-        raise e.located(path) from None
+    for name in sections - {"rewards", "cdi"}:
+        if name in top:
+            built[name] = _build(_section_type(name), _table(top[name], name, path), name, path)
+    for name in ("rewards", "cdi"):  # the method's presets, the config's keys over them
+        table = method_section(method, name, _table(top.get(name, {}), name, path))
+        built[name] = _build(_section_type(name), table, name, path)
     return _build(TrainConfig, built, "", path)
 
 
 def load_config(path: str | Path, **overrides: Any) -> TrainConfig:
     """Read a TOML file into a :class:`TrainConfig` (see :func:`config_from_dict`).
 
-    :raises InputError: the file is missing, not TOML, or has an unknown key.
+    :raises InputError: the file is missing, not UTF-8, not TOML, or has an unknown key or a
+        bad value.
     """
-    tomllib = toml_module()
-    p = Path(path)
+    data, text = read_toml(path)
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except OSError as e:
-        raise InputError(f"cannot read config: {e.strerror}", path=str(p)) from e
-    except tomllib.TOMLDecodeError as e:
-        raise InputError(f"not valid TOML: {e}", path=str(p)) from e
-    return config_from_dict(data, path=str(p), **overrides)
-
-
-def toml_module() -> Any:
-    """Return the TOML reader: ``tomllib``, or ``tomli`` on Python 3.10."""
-    try:
-        import tomllib
-    except ImportError:  # Python 3.10
-        try:
-            import tomli as tomllib  # type: ignore[no-redef,unused-ignore]
-        except ImportError as e:
-            raise ImportError("reading TOML on Python 3.10 needs tomli: pip install tomli") from e
-    return tomllib
+        return config_from_dict(data, path=str(path), **overrides)
+    except InputError as e:
+        raise e.located(str(path), key_line(text, e.message)) from None
 
 
 def config_to_dict(config: Any) -> dict[str, Any]:
@@ -445,11 +456,21 @@ def _coerce(value: Any, hint: Any, name: str, path: str | None) -> Any:
 
 def _scalar(value: Any, hint: Any, name: str, path: str | None) -> Any:
     if hint is float and isinstance(value, (int, float)) and not isinstance(value, bool):
+        if not math.isfinite(value):
+            raise InputError(f"'{name}' must be a finite number, not {value!r}", path=path)
         return float(value)
     if hint in (int, str, bool) and type(value) is hint:
         return value
     expected = getattr(hint, "__name__", str(hint))
     raise InputError(f"'{name}' must be {expected}, not {value!r}", path=path)
+
+
+def _entropy_ok(value: str | float) -> bool:
+    """Return whether ``value`` is an entropy coefficient: ``auto``, ``auto_X`` or ``X > 0``."""
+    if isinstance(value, str):
+        m = re.fullmatch(r"auto(?:_(\d*\.?\d+(?:[eE]-?\d+)?))?", value)
+        return m is not None and (m.group(1) is None or float(m.group(1)) > 0)
+    return value > 0
 
 
 def _check(ok: bool, message: str) -> None:

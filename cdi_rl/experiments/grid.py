@@ -31,9 +31,11 @@ from pathlib import Path
 from typing import Any
 
 from cdi_plan.exceptions import InputError
-from cdi_rl.configs import TrainConfig, config_from_dict, toml_module
+from cdi_plan.io.toml import read_toml
+from cdi_rl.configs import TrainConfig, config_from_dict
+from cdi_rl.experiments.spec import RunSpec
 
-__all__ = ["GRID_KEYS", "Experiment", "RunSpec", "experiment_from_dict", "load_experiment"]
+__all__ = ["GRID_KEYS", "Experiment", "experiment_from_dict", "load_experiment"]
 
 GRID_KEYS = (
     "name",
@@ -52,45 +54,6 @@ GRID_KEYS = (
 SET_BY_GRID = ("method", "steps", "seed", "task.world", "task.novelty", "eval.every",
                "eval.episodes")  # fmt: skip
 """cdi-train keys the grid sets; ``[train]`` and ``[overrides]`` may not set them."""
-
-
-@dataclass(frozen=True, slots=True)
-class RunSpec:
-    """One run of the grid.
-
-    :ivar world: the world.
-    :ivar novelty: the novelty injected.
-    :ivar method: the experiment method (``cdi_rl.experiments.methods``).
-    :ivar seed: the run's seed.
-    :ivar config: the full cdi-train configuration of the run (its ``method`` is the method's
-        cdi-train preset; budget, evaluation and seed included).
-    :ivar threshold: the success rate that counts as adapted (``T_adapt``).
-    """
-
-    world: str
-    novelty: str
-    method: str
-    seed: int
-    config: TrainConfig
-    threshold: float = 0.8
-
-    @property
-    def key(self) -> tuple[str, str, str, int]:
-        """Return ``(world, novelty, method, seed)``."""
-        return (self.world, self.novelty, self.method, self.seed)
-
-    @property
-    def budget(self) -> int:
-        """Return the run's step budget."""
-        return self.config.steps
-
-    def folder(self, root: str | Path) -> Path:
-        """Return the run folder under an experiment's output folder."""
-        return Path(root) / self.world / self.novelty / self.method / f"s{self.seed}"
-
-    def label(self) -> str:
-        """Return ``world/novelty/method/s<seed>``."""
-        return f"{self.world}/{self.novelty}/{self.method}/s{self.seed}"
 
 
 @dataclass(frozen=True, slots=True)
@@ -126,19 +89,11 @@ class Experiment:
 def load_experiment(path: str | Path) -> Experiment:
     """Read an experiment file (see the module docstring).
 
-    :raises InputError: the file is missing or not TOML; a key is unknown, missing or of the
-        wrong type; a world, novelty or method is unknown (named with file and line).
+    :raises InputError: the file is missing, not UTF-8 or not TOML; a key is unknown, missing
+        or of the wrong type; a world, novelty or method is unknown (named with file and line).
     """
-    tomllib = toml_module()
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as e:
-        raise InputError(f"cannot read experiment: {e.strerror}", path=str(p)) from e
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise InputError(f"not valid TOML: {e}", path=str(p)) from e
+    data, text = read_toml(p)
     try:
         return experiment_from_dict(data, path=str(p))
     except InputError as e:
@@ -280,7 +235,10 @@ def _merge(
         if isinstance(value, Mapping):
             for sub in value:
                 _refuse(f"{key}.{sub}", name, path)
-            out[key] = {**out.get(key, {}), **value}
+            earlier = out.get(key, {})
+            if not isinstance(earlier, Mapping):
+                raise InputError(f"'{name}.{key}' must not be a table", path=path)
+            out[key] = {**earlier, **value}
         else:
             _refuse(key, name, path)
             out[key] = value

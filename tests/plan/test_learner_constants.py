@@ -9,9 +9,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cdi_plan.domain import Operator
+from cdi_plan.io.pddl_write import domain_to_text
 from cdi_plan.learn import LearnerConfig, OperatorLearner
 from cdi_plan.model import Atom, State, Transition, parse_atom, parse_lifted_atom
-from cdi_plan.pddl_build import domain_to_text
 
 from .random_strips import reproduced
 

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from cdi_plan.io.pddl_write import domain_to_text
 from cdi_plan.learn import OperatorLearner
 from cdi_plan.model import Atom, FluentMap, State, Transition
-from cdi_plan.pddl_build import domain_to_text
 
 TOTAL = Atom("total-cost")
 

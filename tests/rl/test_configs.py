@@ -52,7 +52,7 @@ def test_configs_are_frozen() -> None:
 
 
 def test_method_presets() -> None:
-    sac, icm, prm, bim = (method_rewards(m) for m in METHODS)
+    sac, icm, prm, bim = (method_rewards(m) for m in ("sac", "icm", "prm", "bimodel"))
     assert (sac.machine, sac.combine, sac.curiosity, sac.crm, sac.shaping) == (
         "goal", "extrinsic", False, False, "none",
     )  # fmt: skip
@@ -77,21 +77,23 @@ def test_toml_overrides_the_preset_and_the_cli_overrides_toml(tmp_path: Path) ->
 
 
 @pytest.mark.parametrize(
-    ("text", "name"),
+    ("text", "name", "line"),
     [
-        ("[sac]\nlerning_rate = 0.1\n", "'sac.lerning_rate'"),
-        ("[rewards]\ncombin = 'sum'\n", "'rewards.combin'"),
-        ("stepz = 3\n", "'stepz'"),
-        ("[sac.extra]\nx = 1\n", "'sac.extra'"),
+        ("[sac]\nlerning_rate = 0.1\n", "'sac.lerning_rate'", 2),
+        ("[rewards]\ncombin = 'sum'\n", "'rewards.combin'", 2),
+        ("seed = 1\nstepz = 3\n", "'stepz'", 2),
+        ("[sac.extra]\nx = 1\n", "'sac.extra'", 1),
     ],
 )
-def test_unknown_keys_are_input_errors_naming_the_key(tmp_path: Path, text: str, name: str) -> None:
+def test_unknown_keys_are_input_errors_naming_the_key_and_its_line(
+    tmp_path: Path, text: str, name: str, line: int
+) -> None:
     cfg = tmp_path / "bad.toml"
     cfg.write_text(text, encoding="utf-8")
     with pytest.raises(InputError, match=name) as err:
         load_config(cfg)
     assert err.value.path == str(cfg)
-    assert str(err.value).startswith(f"{cfg}: unknown key")
+    assert str(err.value).startswith(f"{cfg}:{line}: unknown key")
 
 
 @pytest.mark.parametrize(
@@ -122,7 +124,7 @@ def test_not_toml_and_missing_file(tmp_path: Path) -> None:
 
 
 def test_written_config_loads_back_equal(tmp_path: Path) -> None:
-    from cdi_rl.train import write_toml
+    from cdi_rl.learning.train import write_toml
 
     c = config_from_dict(
         {"sac": {"net_arch": [8], "ent_coef": 0.1}, "rewards": {"intrinsic_weight": 0.5}},
@@ -140,8 +142,28 @@ def test_ent_coef_accepts_auto_or_a_number() -> None:
 
 def test_importing_configs_loads_no_torch_and_cdi_rl_loads_no_sb3() -> None:
     code = (
-        "import sys, cdi_plan, cdi_rl, cdi_rl.configs, cdi_rl.sample_rewards, cdi_rl.task\n"
+        "import sys, cdi_plan, cdi_rl, cdi_rl.configs, cdi_rl.learning.rewards\n"
+        "import cdi_rl.learning.task\n"
         "print(sorted(m for m in ('torch', 'stable_baselines3') if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_every_method_preset_sets_every_aid_and_bimodel_paper_turns_them_off() -> None:
+    from cdi_rl.configs import CDIConfig, RewardsConfig, config_from_dict
+    from cdi_rl.presets import AIDS, PRESETS
+
+    assert set(PRESETS) == set(METHODS)
+    for method, preset in PRESETS.items():
+        for section, key, _ in AIDS.values():
+            assert key in preset[section], (method, section, key)
+    paper = config_from_dict({"method": "bimodel-paper"})
+    for section, key, off in AIDS.values():
+        assert getattr(getattr(paper, section), key) == off
+    assert paper.rewards.combine == "paper" and paper.rewards.machine == "plan"
+    assert paper.rewards.curiosity
+    tuned = config_from_dict({"method": "bimodel"})
+    assert tuned.cdi == CDIConfig() and tuned.rewards == RewardsConfig()  # the defaults
+    on = config_from_dict({"method": "bimodel-paper", "cdi": {"explore": "landmarks"}})
+    assert on.cdi.explore == "landmarks"  # one aid back: the config's key wins

@@ -8,7 +8,7 @@ import pytest
 from click.testing import CliRunner
 
 from cdi_plan.exceptions import InputError
-from cdi_rl.experiments.cli import main
+from cdi_rl.cli.experiment import main
 from cdi_rl.experiments.grid import load_experiment
 from cdi_rl.experiments.methods import get_method, method_names
 
@@ -57,7 +57,7 @@ def test_the_grid_and_each_runs_config(tmp_path: Path) -> None:
 
 def test_every_method_is_registered() -> None:
     assert method_names() == (
-        "bimodel", "prm", "icm", "sac", "her",
+        "bimodel", "bimodel-paper", "prm", "icm", "sac", "her",
         "prm-oracle", "bimodel-oracle", "icm-oracle", "sac-oracle",
     )  # fmt: skip
     assert get_method("her").preset == "sac"
@@ -95,11 +95,11 @@ def test_cli_bad_input_is_one_line_and_exit_2(tmp_path: Path) -> None:
     result = CliRunner().invoke(main, [str(path), "--dry-run"])
     assert result.exit_code == 2
     assert result.stderr.strip().splitlines() == [
-        f"cdi-experiment: error: {path}:8: unknown key 'n_evals'; known: name, worlds, "
+        f"cdi-experiment: {path}:8: unknown key 'n_evals'; known: name, worlds, "
         "novelties, methods, seeds, budget, eval_every, n_eval, threshold, train, overrides"
     ]
     missing = CliRunner().invoke(main, [str(tmp_path / "none.toml")])
-    assert missing.exit_code == 2 and "cannot read experiment" in missing.stderr
+    assert missing.exit_code == 2 and "none.toml: cannot read the file" in missing.stderr
 
 
 def test_dry_run_lists_the_runs(tmp_path: Path) -> None:
@@ -134,7 +134,7 @@ def test_the_cli_and_backends_load_no_torch_sb3_or_ray() -> None:
     import sys
 
     code = (
-        "import sys, cdi_rl.experiments.cli, cdi_rl.experiments.backends\n"
+        "import sys, cdi_rl.cli.experiment, cdi_rl.experiments.backends\n"
         "print(sorted(m for m in ('torch', 'stable_baselines3', 'ray') if m in sys.modules))"
     )
     out = subprocess.run(

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from cdi_rl.cli.experiment import main, pending_runs
 from cdi_rl.configs import TaskConfig, config_from_dict
-from cdi_rl.experiments.cli import main, pending_runs
 from cdi_rl.experiments.grid import load_experiment
 from cdi_rl.experiments.methods import get_method
 from cdi_rl.experiments.runs import RunResult, execute, run_status
-from cdi_rl.train import train
+from cdi_rl.learning.train import train
 
 TINY = """\
 name = "tiny"
@@ -68,9 +68,11 @@ def test_the_local_backend_writes_runs_and_the_report(grid: tuple[Path, Path]) -
     assert [(r["method"], r["seed"], r["budget"]) for r in rows] == [
         ("bimodel", "0", "250"), ("prm-oracle", "0", "250"), ("her", "0", "250"),
     ]  # fmt: skip
-    assert (out / "curves.png").read_bytes()[:4] == b"\x89PNG"
+    for figure in ("curves.png", "km.png"):
+        assert (out / figure).read_bytes()[:4] == b"\x89PNG"
     summary = (out / "summary.md").read_text(encoding="utf-8")
-    assert "3 of 3 runs finished" in summary and "| her |" in summary and "n/a" in summary
+    assert "3 of 3 runs finished" in summary and "| her |" in summary
+    assert "bimodel against each method" in summary and "| her: T_adapt log-rank |" in summary
 
 
 def test_finished_runs_are_not_run_again(grid: tuple[Path, Path]) -> None:
@@ -156,15 +158,15 @@ def test_the_ray_backend_gives_the_same_rows(grid: tuple[Path, Path], tmp_path: 
 
 
 def test_the_her_goal_env() -> None:
-    from cdi_rl.agent import feature_dim
     from cdi_rl.experiments.her import GoalTaskEnv
-    from cdi_rl.task import make_task, make_task_env, task_machine
+    from cdi_rl.learning.agent import feature_dim
+    from cdi_rl.learning.task import make_task, make_task_env, task_machine
 
     config = config_from_dict({}, method="sac")
     task = make_task(TaskConfig(novelty="hole"))
     rm = task_machine(task, config.rewards)
     inner = make_task_env(task, rm)
-    env = GoalTaskEnv(inner, task.goal, feature_dim(inner, rm), reward=2.0)
+    env = GoalTaskEnv(inner, task.goal, feature_dim(inner, rm.n_states), reward=2.0)
     obs, _ = env.reset()
     # hole: drop's effects (at can drop_bin) (gripper_open gripper) (not grasped) (not near)
     assert [str(a) for a in env.positive] == ["(at can drop_bin)", "(gripper_open gripper)"]

@@ -9,8 +9,10 @@ import pytest
 
 pytest.importorskip("robosuite")
 
+from cdi_rl.cdi.hybrid import HybridAgent
+from cdi_rl.cdi.run_files import RunFiles
 from cdi_rl.configs import config_from_dict
-from cdi_rl.hybrid import HybridAgent
+from cdi_rl.envs.registry import load_world
 
 pytestmark = [pytest.mark.robosuite, pytest.mark.java]
 
@@ -35,7 +37,7 @@ def test_the_whole_loop_runs_on_robosuite(novelty: str, tmp_path: Path) -> None:
             "cdi": {"prior_episodes": 1},
         }
     )
-    agent = HybridAgent(config, out=tmp_path)
+    agent = HybridAgent(config, load_world("robosuite", novelty), files=RunFiles(tmp_path))
     result = agent.run(0)
     assert result.steps[-1].action.split()[0] == f"({FAILS[novelty]}"
     (discovery,) = result.discoveries
@@ -43,3 +45,13 @@ def test_the_whole_loop_runs_on_robosuite(novelty: str, tmp_path: Path) -> None:
     info = json.loads((tmp_path / "cdi-0" / "discovery.json").read_text())
     assert info["failed"].startswith(f"({FAILS[novelty]} ")
     assert (tmp_path / "cdi-0" / "imaginary.pddl").stat().st_size > 0
+
+
+def test_the_oracle_task_builds_on_robosuite() -> None:
+    from cdi_plan.model import parse_atom
+    from cdi_rl.configs import TaskConfig
+    from cdi_rl.learning.task import make_task
+
+    task = make_task(TaskConfig(world="robosuite", novelty="elevated"))
+    assert task.failed == "reach_drop" and parse_atom("grasped(can)") in task.goal.positive
+    assert task.waypoints.shape[1] == 3
