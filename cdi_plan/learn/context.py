@@ -24,11 +24,12 @@ only ever dropped afterwards, so the operator with its context stays applicable 
 pre-state: soundness does not depend on the search finding the best binding (that only decides
 how much is kept). Only variables that constrain something are given to the operator
 (:meth:`Context.preconditions`): one with an atom whose predicate some transition changes, one
-that ties two other terms together (logistics' city, ``(in-city ?from ?c)`` and
-``(in-city ?to ?c)``), or one in two relations of different names (the tap where the agent
-loads, ``x(?a) = x(?t)`` and ``y(?a) = y(?t)``); a variable that only says "some waypoint is
-visible from ``?to``", "some plant is in the agent's column" or "some location, ``(location
-?l)``, is in the city" would add groundings and nothing else.
+whose static relations tie two of the operator's own terms (parameters, constants) together
+(logistics' city, ``(in-city ?from ?c)`` and ``(in-city ?to ?c)``); the tap where the agent
+loads counts as changing (``x(?a) = x(?t)``: the agent moves). A variable that only says "some
+waypoint is visible from ``?to``", "some location, ``(location ?l)``, is in the city" or "a
+path, a path and a link lead back from here" (driverlog's road map) would add groundings, and
+ENHSP time, and nothing else.
 
 Numeric relations count too: an effect object and another object with equal values of one
 function of one argument (coordinates, levels) stand in the pseudo-relation ``(==x a t)``
@@ -109,7 +110,8 @@ class Context:
     ) -> tuple[list[str], set[Atom]]:
         """Return the context variables that constrain something, in order, and their atoms.
 
-        :param dynamic: whether some transition changes the predicate of that name.
+        :param dynamic: whether some transition changes the predicate of that name (for an
+            equality ``(==f a b)``, whether ``f`` changes).
         :param own: the operator's other preconditions. A variable always bound to the same
             object is left out when they say the same about that object as a constant
             (``(at ?t ?p)`` with ``?p`` always ``kitchen``, next to ``(at ?t kitchen)``).
@@ -138,10 +140,16 @@ class Context:
         objs = self.objects[v]
         if len(objs) == 1 and all(_ground(a, {v: next(iter(objs))}) in own for a in mine):
             return False
-        others = {t for a in mine for t in a.args if t != v}
-        relations = {a.name for a in mine if len(a.args) > 1}  # not (location ?v)
-        moving = any(dynamic(a.name) for a in mine if not is_equality(a))
-        return moving or len(others) >= 2 or len(relations) >= 2
+        if any(dynamic(a.name) for a in mine):
+            return True  # where the tray is, who holds the tool, whose coordinates match
+        # static relations only: they must tie two of the operator's own terms together (the
+        # city of both ends of a drive); a chain through other context variables around a
+        # location ("a path, a path, a link back") holds near every location of a road map
+        anchored = {t for a in mine for t in a.args if t != v and not self._is_context(t)}
+        return len(anchored) >= 2
+
+    def _is_context(self, term: str) -> bool:
+        return is_variable(term) and int(term[1:]) >= self.arity
 
 
 EQUAL = "\x00=="

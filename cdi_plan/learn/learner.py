@@ -23,7 +23,7 @@ from cdi_plan.exceptions import InputError
 from cdi_plan.learn.accumulators import Accumulator
 from cdi_plan.learn.codec import AtomIndex
 from cdi_plan.learn.constraints import constrain
-from cdi_plan.learn.context import Context, equality_condition, is_equality
+from cdi_plan.learn.context import EQUAL, Context, equality_condition, is_equality
 from cdi_plan.learn.evidence import Evidence
 from cdi_plan.learn.kinds import Kinds, compatible, kinds_of, merged
 from cdi_plan.learn.learner_config import LearnerConfig, Mode
@@ -313,7 +313,7 @@ class OperatorLearner:
         context: set[Atom] = set()
         own = acc.precondition()
         if acc.context is not None:
-            variables, context = acc.context.preconditions(self._changed.__contains__, own)
+            variables, context = acc.context.preconditions(self._moves, own)
             types += [self.vocabulary.join(acc.context.objects[v]) for v in variables]
             position = {v: f"?{acc.arity + i}" for i, v in enumerate(variables)}
             context = {_rename(a, position) for a in context}
@@ -344,6 +344,15 @@ class OperatorLearner:
             + equal,
             numeric_effect=tuple(e.substitute(rename) for e in numeric.effects),
         )
+
+    def _moves(self, name: str) -> bool:
+        """Return whether some transition changes predicate or equality pseudo-atom ``name``.
+
+        An equality pseudo-atom (:data:`~cdi_plan.learn.context.EQUAL`) changes with its function.
+        """
+        if name.startswith(EQUAL):
+            return name[len(EQUAL) :] in self._evidence.dynamic
+        return name in self._changed
 
     def _informative(self, atoms: frozenset[Atom] | set[Atom]) -> set[Atom]:
         """Drop the ground atoms over objects that were true in every state seen: they say nothing.
