@@ -159,7 +159,24 @@ def _parser(kind: str) -> Any:
         parser = _PARSERS[kind] = _new_parser(kind)
     transformer = parser._transformer
     type(transformer).__init__(transformer)
+    if kind == "problem":  # a goal is read without its domain: let it use any requirement
+        _accept_every_requirement(transformer._domain_transformer)
     return parser
+
+
+def _accept_every_requirement(transformer: Any) -> None:
+    """Let ``pddl``'s domain transformer read what any requirement allows.
+
+    ``pddl`` reads a problem's goal with a domain transformer that has no requirements, so a
+    disjunctive goal (IPC's block-grouping, ``(or (not (= (x b1) (x b3))) ...)``) is refused
+    though the domain's reader, unified-planning and ENHSP accept it. The problem is checked
+    against its domain afterwards (:func:`cdi_plan.io.pddl_check.check_pddl_problem`).
+    """
+    from pddl.requirements import Requirements, _extend_domain_requirements
+
+    everything = set(Requirements)
+    transformer._requirements = everything
+    transformer._extended_requirements = _extend_domain_requirements(everything)
 
 
 def _grammar_cache(kind: str) -> str | None:

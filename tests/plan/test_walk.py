@@ -414,3 +414,11 @@ def test_a_killed_walk_keeps_the_old_output_and_leaves_no_temporary(
         )
     assert out.read_text() == "precious\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["walk.jsonl"]
+
+
+def test_a_disjunctive_goal_the_domain_does_not_declare_is_read(tmp_path: Path) -> None:
+    out = tmp_path / "walk.jsonl"
+    args = [str(WALK / "chain.pddl"), str(WALK / "chain-or-goal.pddl"), "-n", "3", "-o", str(out)]
+    res = CliRunner().invoke(main, args)
+    assert res.exit_code == 0, res.output
+    assert len(out.read_text().splitlines()) == 3
