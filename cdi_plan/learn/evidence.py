@@ -12,11 +12,12 @@ from __future__ import annotations
 import itertools
 import math
 import random
-from collections.abc import Collection, Mapping
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import TYPE_CHECKING
 
+from cdi_plan.learn.join import Index as _Index
+from cdi_plan.learn.join import bindings as _bindings
 from cdi_plan.model import Atom, FluentMap, State, Transition, is_variable
 
 if TYPE_CHECKING:
@@ -30,8 +31,6 @@ _GROUNDING_BUDGET = 300_000
 """Checks (groundings of an operator's positive preconditions, times the candidates that can
 be true there) spent on its negative guards: the samples beyond are not looked at."""
 
-_Index = Mapping[str, Collection[tuple[str, ...]]]
-"""Atom arguments by name: a list for facts, a dict (arguments to float value) for fluents."""
 _NONE: dict[tuple[str, ...], float] = {}
 
 
@@ -216,37 +215,47 @@ class Evidence:
             return frozenset()
         pre = sorted(acc.precondition())
         order = tuple(f"?{i}" for i in range(acc.arity))
-        by_name: dict[str, list[Atom]] = {}
-        for c in candidates:
-            by_name.setdefault(c.name, []).append(c)
+        cands = sorted(candidates)
+        names = {c.name for c in cands}
         shapes: dict[frozenset[str], list[int]] = {}  # bound variables -> [groundings, executed]
-        true: dict[Atom, int] = dict.fromkeys(candidates, 0)
+        true = [0] * len(cands)  # groundings where each candidate was true
         pooled = {id(x) for x in self.pool}
         samples = [*self.pool, *(x for x in self.own.get(id(acc), ()) if id(x) not in pooled)]
+        bound: dict[frozenset[str], set[int]] = {}  # shape -> the candidates it grounds
         budget = _GROUNDING_BUDGET
         for sample in samples:
             facts, _ = sample.indexes()
             bindings = _bindings(pre, facts, {})
-            present = [c for name, cs in by_name.items() if name in facts for c in cs]
-            budget -= len(bindings) * (1 + len(present))
+            sets = {name: set(facts[name]) for name in names if name in facts}
+            present = [(i, c.args, sets[c.name]) for i, c in enumerate(cands) if c.name in sets]
+            budget -= len(bindings) * (1 + len(present))  # a candidate absent is false
             if budget < 0:
                 break
             mine = sample.operator == id(acc)
+            checks: dict[
+                frozenset[str], list[tuple[int, tuple[str, ...], set[tuple[str, ...]]]]
+            ] = {}
             for binding in bindings:
-                counts = shapes.setdefault(frozenset(binding), [0, 0])
+                shape = frozenset(binding)
+                counts = shapes.setdefault(shape, [0, 0])
                 counts[0] += 1
                 counts[1] += mine and sample.args == tuple(binding.get(v, "") for v in order)
-                for c in present:  # a candidate is false unless one of its facts is there
-                    if all(t[0] != "?" or t in binding for t in c.args):
-                        true[c] += _ground(c, binding) in sample.state.facts
+                todo = checks.get(shape)
+                if todo is None:
+                    if shape not in bound:
+                        bound[shape] = {i for i, c in enumerate(cands) if _grounds(shape, c)}
+                    todo = checks[shape] = [p for p in present if p[0] in bound[shape]]
+                get = binding.get
+                for i, args, there in todo:
+                    true[i] += tuple(map(get, args, args)) in there
         allowance = math.log(len(candidates)) if len(candidates) > 1 else 0.0
         out = set()
-        for c in candidates:
+        for c, c_true in zip(cands, true, strict=True):
             needed = {t for t in c.args if t[0] == "?"}
             grounded = [n for shape, n in shapes.items() if needed <= shape]
             total, executed = sum(n for n, _ in grounded), sum(e for _, e in grounded)
-            n_in = total - true[c]  # it was false wherever the operator was executed
-            if n_in and true[c] * max(executed - 1, 0) / n_in - allowance >= need:
+            n_in = total - c_true  # it was false wherever the operator was executed
+            if n_in and c_true * max(executed - 1, 0) / n_in - allowance >= need:
                 out.add(c)
         return frozenset(out)
 
@@ -280,42 +289,13 @@ def _reservoir(
         kept[j] = sample
 
 
+def _grounds(shape: frozenset[str], atom: Atom) -> bool:
+    """Return whether a binding of the variables ``shape`` grounds ``atom``."""
+    return all(not is_variable(t) or t in shape for t in atom.args)
+
+
 def _ground(atom: Atom, binding: dict[str, str]) -> Atom:
     return Atom(atom.name, tuple(binding.get(t, t) for t in atom.args))
-
-
-def _bindings(patterns: list[Atom], index: _Index, partial: dict[str, str]) -> list[dict[str, str]]:
-    """Return every extension of ``partial`` that makes all ``patterns`` match atoms of ``index``.
-
-    The extensions come in the order of a depth-first search (pattern by pattern, atoms in index
-    order), built breadth-first.
-    """
-    frontier = [partial]
-    for head in patterns:
-        terms, width = head.args, len(head.args)
-        candidates = [args for args in index.get(head.name, ()) if len(args) == width]
-        extended = []
-        for base in frontier:
-            for args in candidates:
-                binding = base
-                for term, obj in zip(terms, args, strict=True):
-                    if term[0] != "?":
-                        if term != obj:
-                            break
-                        continue
-                    bound = binding.get(term)
-                    if bound is None:
-                        if binding is base:
-                            binding = dict(base)
-                        binding[term] = obj
-                    elif bound != obj:
-                        break
-                else:
-                    extended.append(binding)
-        if not extended:
-            return []
-        frontier = extended
-    return frontier
 
 
 def _boolean_holds(pre: frozenset[Atom], binding: dict[str, str], state: State) -> bool:
