@@ -19,6 +19,7 @@ past and to recompute when a new constant appears.
 from __future__ import annotations
 
 import itertools
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 from cdi_plan.domain import OBJECT
@@ -123,6 +124,10 @@ class Accumulator:
         if self.all_constants or self.precondition_objects <= lifter.constants:
             return lifter
         return Lifter(args, lifter.constants | self.precondition_objects)
+
+    def pre_states(self) -> Iterator[frozenset[Atom]]:
+        """Return the true atoms of each observation's pre-state, in the order observed."""
+        return (self.index.decode(obs[1]) for obs in self.observations)
 
     def _decoded(self, obs: Observation) -> tuple[Lifter, State, State]:
         s, s2 = (State(self.index.decode(m)) for m in obs[1:])

@@ -29,7 +29,12 @@ whose static relations tie two of the operator's own terms (parameters, constant
 loads counts as changing (``x(?a) = x(?t)``: the agent moves). A variable that only says "some
 waypoint is visible from ``?to``", "some location, ``(location ?l)``, is in the city" or "a
 path, a path and a link lead back from here" (driverlog's road map) would add groundings, and
-ENHSP time, and nothing else.
+ENHSP time, and nothing else. Two more need a *role*, one object in every observed pre-state
+(no other object fits the variable's atoms there, all else bound as observed): a variable in
+static relations only (on small training maps some third location is linked to both ends of
+every drive; on a map where two are, it is a witness, not the city of both ends), and a
+variable tied to none of the operator's terms, even through other variables ("some truck is
+empty": any of the empty trucks would do).
 
 Numeric relations count too: an effect object and another object with equal values of one
 function of one argument (coordinates, levels) stand in the pseudo-relation ``(==x a t)``
@@ -60,6 +65,7 @@ class Context:
     :ivar limit: at most this many context variables.
     :ivar atoms: the candidate preconditions naming a context variable (``None``: none seen).
     :ivar objects: the objects each variable was bound to.
+    :ivar bindings: see below.
     """
 
     arity: int
@@ -67,11 +73,14 @@ class Context:
     limit: int = 6
     atoms: set[Atom] | None = None
     objects: dict[str, set[str]] = field(default_factory=dict)
+    bindings: list[dict[str, str]] = field(default_factory=list)
+    """The binding of every term in each observation, in order (:meth:`observe`)."""
 
     def reset(self) -> None:
         """Forget everything (the accumulator replays its observations)."""
         self.atoms = None
         self.objects = {}
+        self.bindings = []
 
     def observe(self, args: Sequence[str], s: State, constants: Iterable[str]) -> None:
         """Generalise over one pre-state, the effect's objects being ``args``."""
@@ -90,6 +99,7 @@ class Context:
         self.objects = {v: objs for v, objs in self.objects.items() if v in alive}
         for v in self.objects:
             self.objects[v].add(binding[v])
+        self.bindings.append(full)
 
     def _propose(self, fixed: dict[str, str], s: State, constants: set[str]) -> None:
         chosen = _nearby(set(fixed.values()), s.facts, constants, self.depth, self.limit)
@@ -104,9 +114,13 @@ class Context:
         self.atoms = atoms
         alive = {t for a in atoms for t in a.args if t in names.values()}
         self.objects = {v: {o} for o, v in names.items() if v in alive}
+        self.bindings.append({**fixed, **{v: o for o, v in names.items()}})
 
     def preconditions(
-        self, dynamic: Callable[[str], bool], own: AbstractSet[Atom] = frozenset()
+        self,
+        dynamic: Callable[[str], bool],
+        own: AbstractSet[Atom] = frozenset(),
+        pre_states: Callable[[], Iterable[frozenset[Atom]]] | None = None,
     ) -> tuple[list[str], set[Atom]]:
         """Return the context variables that constrain something, in order, and their atoms.
 
@@ -115,13 +129,15 @@ class Context:
         :param own: the operator's other preconditions. A variable always bound to the same
             object is left out when they say the same about that object as a constant
             (``(at ?t ?p)`` with ``?p`` always ``kitchen``, next to ``(at ?t kitchen)``).
+        :param pre_states: the true atoms of every observed pre-state, in the order observed;
+            without them, a variable in static relations only is never found ambiguous.
         """
         if not self.atoms:
             return [], set()
         keep = set(self.objects)
         atoms = set(self.atoms)
         while True:  # dropping one variable can leave another constraining nothing
-            dropped = {v for v in keep if not self._constrains(v, atoms, dynamic, own)}
+            dropped = {v for v in keep if not self._constrains(v, atoms, dynamic, own, pre_states)}
             if not dropped:
                 break
             keep -= dropped
@@ -134,6 +150,7 @@ class Context:
         atoms: set[Atom],
         dynamic: Callable[[str], bool],
         own: AbstractSet[Atom],
+        pre_states: Callable[[], Iterable[frozenset[Atom]]] | None,
     ) -> bool:
         """Return whether context variable ``v`` constrains something (:meth:`preconditions`)."""
         mine = [a for a in atoms if v in a.args]
@@ -141,12 +158,27 @@ class Context:
         if len(objs) == 1 and all(_ground(a, {v: next(iter(objs))}) in own for a in mine):
             return False
         if any(dynamic(a.name) for a in mine):
-            return True  # where the tray is, who holds the tool, whose coordinates match
+            # where the tray is, who holds the tool, whose coordinates match; not "some truck
+            # is empty", tied to none of the operator's terms, unless it is always one object
+            if v in _connected(atoms, self._is_context):
+                return True
+            return pre_states is None or not self._ambiguous(v, set(mine), pre_states())
         # static relations only: they must tie two of the operator's own terms together (the
         # city of both ends of a drive); a chain through other context variables around a
-        # location ("a path, a path, a link back") holds near every location of a road map
+        # location ("a path, a path, a link back") holds near every location of a road map;
+        # and they must name one object, a role (the city of both ends), not some witness of
+        # several (a third location linked to both ends, in a small map)
         anchored = {t for a in mine for t in a.args if t != v and not self._is_context(t)}
-        return len(anchored) >= 2
+        if len(anchored) < 2:
+            return False
+        return pre_states is None or not self._ambiguous(v, set(mine), pre_states())
+
+    def _ambiguous(self, v: str, mine: set[Atom], pre_states: Iterable[frozenset[Atom]]) -> bool:
+        """Return whether, in some observed pre-state, another object fits ``v``'s atoms."""
+        return any(
+            _alternatives(v, mine, full, facts)
+            for full, facts in zip(self.bindings, pre_states, strict=False)
+        )
 
     def _is_context(self, term: str) -> bool:
         return is_variable(term) and int(term[1:]) >= self.arity
@@ -215,6 +247,43 @@ def _nearby(
         if len(out) >= limit:
             break
     return out
+
+
+def _connected(atoms: set[Atom], is_context: Callable[[str], bool]) -> set[str]:
+    """Return the terms that ``atoms`` link, directly or through others, to a non-context term."""
+    reached = {t for a in atoms for t in a.args if not is_context(t)}
+    grew = True
+    while grew:
+        grew = False
+        for a in atoms:
+            if len(a.args) > 1 and not reached.issuperset(a.args) and reached.intersection(a.args):
+                reached.update(a.args)
+                grew = True
+    return reached
+
+
+def _alternatives(v: str, atoms: set[Atom], full: dict[str, str], facts: frozenset[Atom]) -> bool:
+    """Return whether an object other than ``full[v]`` satisfies every atom of ``v`` in ``facts``.
+
+    The other terms keep their objects of ``full``; the alternative is none of them.
+    """
+    mine = sorted(a for a in atoms if v in a.args)
+    if not mine:
+        return False
+    bound = {t: o for t, o in full.items() if t != v}
+    first = mine[0]
+    picks = {
+        pick
+        for fact in facts
+        if fact.name == first.name and len(fact.args) == len(first.args)
+        if (pick := _match(first.args, fact.args, v, bound)) is not None
+    }
+    taken = set(full.values())
+    for obj in picks - taken:
+        trial = {**bound, v: obj}
+        if all(_ground(a, trial) in facts for a in mine[1:]):
+            return True
+    return False
 
 
 def _ground(atom: Atom, binding: dict[str, str]) -> Atom:

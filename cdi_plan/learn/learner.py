@@ -313,7 +313,7 @@ class OperatorLearner:
         context: set[Atom] = set()
         own = acc.precondition()
         if acc.context is not None:
-            variables, context = acc.context.preconditions(self._moves, own)
+            variables, context = acc.context.preconditions(self._moves, own, acc.pre_states)
             types += [self.vocabulary.join(acc.context.objects[v]) for v in variables]
             position = {v: f"?{acc.arity + i}" for i, v in enumerate(variables)}
             context = {_rename(a, position) for a in context}

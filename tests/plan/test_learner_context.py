@@ -113,6 +113,36 @@ def test_a_static_relation_tying_two_effect_objects_is_kept() -> None:
     assert A(f"(in-city {names[2]} {city})") in op.precondition
 
 
+def _drive(a: str, b: str, links: str, *extra: str) -> Transition:
+    """A truck drives from ``a`` to ``b`` on a road map (``links``: "x y" pairs, both ways)."""
+    pairs = [p.split() for p in links.split(",")]
+    facts = [f"(link {x} {y})" for x, y in pairs] + [f"(link {y} {x})" for x, y in pairs]
+    facts += extra
+    return Transition(S(f"(at k {a})", *facts), S(f"(at k {b})", *facts))
+
+
+def test_a_static_witness_of_several_objects_is_no_context() -> None:
+    # on small maps some third location is linked to both ends of every drive; on the second
+    # map two are (x1 and x4 for the drive x2 -> x3): "a location linked to both" is a witness
+    # of the data's maps, not a role like the city of both ends
+    triangle = "x1 x2,x2 x3,x1 x3"
+    data = [_drive("x1", "x2", triangle), _drive("x2", "x3", triangle + ",x2 x4,x3 x4")]
+    (op,) = _learn(data).domain().operators
+    assert len(op.parameters) == 3  # the truck and the two ends
+    assert {a.name for a in op.precondition} == {"at", "link"}
+
+
+def test_a_changing_relation_tied_to_no_parameter_must_name_one_object() -> None:
+    # "some truck is empty" held at every drive, but another truck would have done as well
+    empty = ("(empty k2)", "(empty k3)", "(at k2 x1)", "(at k3 x3)")
+    data = [_drive("x1", "x2", "x1 x2", *empty), _drive("x2", "x1", "x1 x2", *empty)]
+    data.append(Transition(S("(empty k2)"), S()))  # a truck gets loaded: (empty) changes
+    ops = _learn(data).domain().operators
+    drive = next(op for op in ops if any(a.name == "at" for a in op.add))
+    assert len(drive.parameters) == 3
+    assert "empty" not in {a.name for a in drive.precondition}
+
+
 # -- the law: with context parameters, every training transition is still some grounding's
 
 
