@@ -191,7 +191,10 @@ class Accumulator:
                 if lifter.ground(a) not in s.facts
             }
             return
-        self.neg_pre = {a for a in self.neg_pre if lifter.ground(a) not in s.facts}
+        if len(self.neg_pre) <= len(s.facts):
+            self.neg_pre = {a for a in self.neg_pre if lifter.ground(a) not in s.facts}
+        else:  # fewer true atoms than candidates: drop the liftings of the true ones
+            self.neg_pre -= lifter.lift_all(s.facts)
 
     def all_liftings(self, lifter: Lifter, predicates: dict[str, int]) -> set[Atom]:
         """Return every lifted atom of ``predicates`` over the parameters and constants."""
