@@ -24,7 +24,7 @@ them is imported here. Usage::
 
     python benchmarks/bench_ipc.py [--kind classical numeric] [--domains childsnack ...]
         [--transitions 1000] [--seed 0] [--timeout 60] [--work /tmp/bench_ipc] [--json F]
-        [--no-sam] [--no-effects] [--from-json F]
+        [--no-sam] [--no-effects] [--no-solve] [--from-json F]
 """
 
 from __future__ import annotations
@@ -154,7 +154,8 @@ def bench_domain(args: argparse.Namespace, name: str) -> dict[str, Any]:
     walk(true, train, args.transitions, jsonl, args.seed)
     row: dict[str, Any] = {"domain": name, "kind": spec.kind, "tests": [t.name for t in tests]}
     row["walk_s"] = time.perf_counter() - start
-    row["true"] = {"solving": score(true, true, tests, args.timeout)["solving"]}
+    solve = not args.no_solve
+    row["true"] = {"solving": score(true, true, tests, args.timeout)["solving"] if solve else []}
     if args.true_only:
         return row
     row["cdi"] = learn_cdi(jsonl, work / "cdi.pddl")
@@ -169,8 +170,8 @@ def bench_domain(args: argparse.Namespace, name: str) -> dict[str, Any]:
     for who in learners:
         path = work / f"{who}.pddl"
         if "error" not in row[who] and path.exists():
-            row[who] |= score(path, true, tests, args.timeout)
-    if not args.no_effects:
+            row[who] |= score(path, true, tests, args.timeout, solve)
+    if not args.no_effects and solve:
         row["effects"] = bench_effects(args, work, true, jsonl, tests)
     return row
 
@@ -326,6 +327,11 @@ def main() -> int:
     ap.add_argument("--json", help="also write the raw results here (after every domain)")
     ap.add_argument("--no-sam", action="store_true", help="skip SAM / N-SAM")
     ap.add_argument("--no-effects", action="store_true", help="skip effects mode")
+    ap.add_argument(
+        "--no-solve",
+        action="store_true",
+        help="learn and score P/R only: no planning (the learning times side by side)",
+    )
     ap.add_argument(
         "--true-only", action="store_true", help="only walk and solve with the true domain"
     )

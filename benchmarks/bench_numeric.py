@@ -180,8 +180,10 @@ def learn_nsam(probe: str, domain: Path, transitions: Path, out: Path) -> dict[s
         return {"error": (r.stderr.strip() or "no output")[-300:]}
 
 
-def score(learned: Path, true: Path, tests: list[Path], timeout: float) -> dict[str, Any]:
-    """Syntactic scores and the solving check of one learned domain."""
+def score(
+    learned: Path, true: Path, tests: list[Path], timeout: float, solve: bool = True
+) -> dict[str, Any]:
+    """Syntactic scores and (with ``solve``) the solving check of one learned domain."""
     from cdi_plan.evaluate import evaluate_files
     from cdi_plan.exceptions import InputError
     from cdi_plan.planning.solving import solve_check
@@ -195,6 +197,8 @@ def score(learned: Path, true: Path, tests: list[Path], timeout: float) -> dict[
         }
     except InputError as e:
         out["syntax_error"] = str(e)
+    if not solve:
+        return out
     solving = solve_check(learned, true, tests, timeout=timeout)
     out["solving"] = [(r.status, round(r.seconds, 1), r.message[:120]) for r in solving.results]
     return out
