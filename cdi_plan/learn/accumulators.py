@@ -299,7 +299,7 @@ class Accumulator:
         post = self.post or set()
         add = set(self.add_explained & post)
         delete = set()
-        for d in sorted(self.del_explained - self.del_banned):
+        for d in self._needed_deletes(self.del_explained - self.del_banned):
             rescuers = self.del_rescuers.get(d)
             if rescuers is None:
                 delete.add(d)
@@ -310,6 +310,33 @@ class Accumulator:
                 preferred = [a for a in usable if a in add]
                 add.add((preferred or usable)[0])
         return frozenset(add), frozenset(delete)
+
+    def _needed_deletes(self, candidates: set[Atom]) -> list[Atom]:
+        """Return the ``candidates`` some observation needs, in order.
+
+        An object bound to two parameters lifts its deleted atom twice (tpp's ``buy`` with
+        ``?l2`` and ``?l3`` the same level deletes ``(on-sale ?g ?m ?l2)`` *and* ``?l3``); the
+        second lifting is kept only where no other kept one covers that deletion, so a delete
+        the data never shows on its own is not predicted for groundings of distinct objects.
+        Every observed deletion stays covered: the post-states are reproduced as before.
+        """
+        if self.all_constants or len(candidates) < 2:
+            return sorted(candidates)
+        keep: set[Atom] = set()
+        choices: list[list[Atom]] = []
+        index = self.index
+        for args, pre, post in self.observations:
+            lifter = Lifter(args, self.constants)
+            for g in index.decode(pre & ~post):
+                options = sorted(d for d in lifter.lift(g) if d in candidates)
+                if len(options) == 1:
+                    keep.add(options[0])
+                elif options:
+                    choices.append(options)
+        for options in choices:
+            if keep.isdisjoint(options):
+                keep.add(options[0])
+        return sorted(keep)
 
     def unexplained(self) -> list[str]:
         """Describe the observations the learned effects do not reproduce (non-STRIPS data).

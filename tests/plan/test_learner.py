@@ -81,6 +81,21 @@ def test_ambiguous_lifting_of_a_repeated_object_is_kept_while_consistent() -> No
     assert predicts(op, data[0])
 
 
+def test_a_delete_seen_only_through_a_repeated_object_is_not_predicted() -> None:
+    # (go b b) deletes (p b): (p ?o1) or (p ?o2); (go a c) shows it is (p ?o1)
+    data = [
+        Transition(S("(p a)", "(r c)"), S("(r c)"), A("(go a c)")),
+        Transition(S("(p b)", "(r b)"), S("(r b)"), A("(go b b)")),
+    ]
+    (op,) = learn(data).domain().operators
+    assert op.delete == {A("(p ?o1)")}
+    assert all(predicts(op, t) for t in data)
+    # seen only with the repeated object, one of the two liftings is kept
+    (op,) = learn(data[1:]).domain().operators
+    assert len(op.delete) == 1
+    assert predicts(op, data[1])
+
+
 def test_non_argument_objects_in_effects_become_constants() -> None:
     data = [
         Transition(
