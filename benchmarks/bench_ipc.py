@@ -24,7 +24,7 @@ them is imported here. Usage::
 
     python benchmarks/bench_ipc.py [--kind classical numeric] [--domains childsnack ...]
         [--transitions 1000] [--seed 0] [--timeout 60] [--work /tmp/bench_ipc] [--json F]
-        [--no-sam] [--no-effects] [--no-solve] [--from-json F]
+        [--no-sam] [--no-effects] [--no-solve] [--reuse] [--from-json F]
 """
 
 from __future__ import annotations
@@ -147,11 +147,14 @@ def _respelt(text: str) -> str:
 def bench_domain(args: argparse.Namespace, name: str) -> dict[str, Any]:
     spec = DOMAINS[name]
     work = Path(args.work) / name
-    train, tests = generate(args.probe, name, spec, work)
     true = work / "domain.pddl"
     jsonl = work / "walk.jsonl"
     start = time.perf_counter()
-    walk(true, train, args.transitions, jsonl, args.seed)
+    if args.reuse and jsonl.exists():  # the problems and the walk of an earlier run
+        tests = sorted(work.glob("t*.pddl"))
+    else:
+        train, tests = generate(args.probe, name, spec, work)
+        walk(true, train, args.transitions, jsonl, args.seed)
     row: dict[str, Any] = {"domain": name, "kind": spec.kind, "tests": [t.name for t in tests]}
     row["walk_s"] = time.perf_counter() - start
     solve = not args.no_solve
@@ -334,6 +337,9 @@ def main() -> int:
     )
     ap.add_argument(
         "--true-only", action="store_true", help="only walk and solve with the true domain"
+    )
+    ap.add_argument(
+        "--reuse", action="store_true", help="keep the problems and walks already under --work"
     )
     ap.add_argument("--from-json", help="only print the tables of results saved with --json")
     args = ap.parse_args()
