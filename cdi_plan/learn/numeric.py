@@ -179,7 +179,9 @@ def _prune(
     of a guard (``d + x >= -17`` cutting off what ``y - x <= d + 25`` would): each bound is
     scored again on the groundings that satisfy all the other bounds and the far sides
     (:func:`_far_sides`) the others close. Of two bounds that stand in for each other, the less
-    simple one goes (:func:`_level`): ``x(?a) <= minx`` rather than ``x(?a) = x(?p)``.
+    simple one goes (:func:`_level`), and a difference of one function with a bound of 0 is
+    never dropped (soundness first: on a walk that watered one border's plants only,
+    ``x(?a) <= minx`` takes all the evidence of ``x(?a) = x(?p)``).
     """
     chosen = list(chosen)
     values, failed = score.grounded.values, score.grounded.failed
@@ -188,8 +190,8 @@ def _prune(
         for i, (cand, bound) in enumerate(chosen):
             others = chosen[:i] + chosen[i + 1 :]
             far = _far_sides(others, monos, changes, exact, values[_inside(others, values)])
-            if any(_same(cand, bound, *side) for side in far):
-                continue  # the far side of another guard: closed there anyway
+            if (cand.level == 1 and bound == 0) or any(_same(cand, bound, *s) for s in far):
+                continue  # coordinates compared, or another guard's far side: kept
             others += far
             evidence = score.evidence(cand, _inside(others, values), _inside(others, failed))
             key = (-cand.level, evidence, i)  # the least simple first, then the weakest

@@ -11,35 +11,43 @@ from cdi_plan.numeric import Expr, NumericCondition
 X, Y, C = "x", "y", "carrying"
 
 
-def _state(agent: tuple[int, int], carrying: int, things: dict[str, tuple[int, int]]) -> State:
+def _state(
+    agent: tuple[int, int], carrying: int, things: dict[str, tuple[int, int]], border: bool = False
+) -> State:
     values: dict[Atom, int] = {
         Atom(X, ("a",)): agent[0],
         Atom(Y, ("a",)): agent[1],
         Atom(C, ("a",)): carrying,
         Atom("size"): 9,
     }
+    if border:
+        values[Atom("minx")] = 1
     for name, (x, y) in things.items():
         values[Atom(X, (name,))] = x
         values[Atom(Y, (name,))] = y
     return State(frozenset(), FluentMap(values))
 
 
-def watering_walk(seed: int, steps: int = 1500) -> list[Transition]:
+def watering_walk(seed: int, steps: int = 1500, border: bool = False) -> list[Transition]:
     """An agent walks a 9x9 grid, loads water at the tap, pours it on the plants it stands on.
 
     Plants sit near the origin, so ``carrying >= x(a) * x(p)`` separates the pourings from the
-    other groundings about as well as the true ``x(a) = x(p), y(a) = y(p)`` does.
+    other groundings about as well as the true ``x(a) = x(p), y(a) = y(p)`` does. With
+    ``border``, the plants watered lie on the border ``x = minx`` (a static fluent), and plant
+    ``p2``, off the border, is never watered: ``x(a) <= minx`` fits the pourings too.
     """
     rng = random.Random(seed)
     out: list[Transition] = []
     for episode in range(steps // 50):
         things = {"tap": (rng.randint(1, 9), rng.randint(1, 9))}
         things |= {f"p{i}": (rng.randint(1, 3), rng.randint(1, 3)) for i in range(3)}
+        if border:
+            things |= {"p0": (1, rng.randint(1, 3)), "p1": (1, rng.randint(1, 3)), "p2": (3, 3)}
         agent, carrying = (rng.randint(1, 9), rng.randint(1, 9)), 0
         for _ in range(50):
-            before = _state(agent, carrying, things)
+            before = _state(agent, carrying, things, border)
             at = [name for name, pos in things.items() if pos == agent]
-            plants = [p for p in at if p != "tap" and carrying >= 1]
+            plants = [p for p in at if p != "tap" and carrying >= 1 and not (border and p == "p2")]
             if plants and rng.random() < 0.7:
                 action, carrying = Atom("pour", ("a", plants[0])), carrying - 1
             elif "tap" in at and carrying < 4 and rng.random() < 0.7:
@@ -55,7 +63,7 @@ def watering_walk(seed: int, steps: int = 1500) -> list[Transition]:
                     continue
                 name = {(1, 0): "right", (-1, 0): "left", (0, 1): "up", (0, -1): "down"}
                 action, agent = Atom(name[(dx, dy)], ("a",)), nxt
-            after = _state(agent, carrying, things)
+            after = _state(agent, carrying, things, border)
             out.append(Transition(before, after, action, episode=str(episode)))
     return out
 
@@ -84,6 +92,15 @@ def test_equal_coordinates_are_preferred_to_products_of_unrelated_fluents() -> N
             for c in [_coordinates(agent, plant, axis)]
         ), pour.numeric_precondition
     assert all(all(len(m) <= 1 for m, _ in c.expr.terms) for c in conditions), conditions
+
+
+def test_equal_coordinates_stay_next_to_a_bound_of_the_border_the_walk_watered() -> None:
+    # x(a) <= minx takes all the evidence of x(a) = x(p) here; larger problems need the latter
+    pour = _learn(watering_walk(0, border=True)).domain().operator("pour")
+    agent, plant = (v for v, _ in pour.parameters)
+    equal = _coordinates(agent, plant, X)
+    conditions = set(pour.numeric_precondition)
+    assert {equal, NumericCondition(-equal.expr, "=")} & conditions, conditions
 
 
 def test_the_learned_guards_hold_in_every_training_pre_state() -> None:
