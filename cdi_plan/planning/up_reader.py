@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import re
+import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -32,10 +33,13 @@ def quiet_environment() -> Environment:
 
     The global one, not a fresh one: in 1.3 the simulator's grounder builds actions in the global
     environment, and mixing environments fails an assertion. Credits are silenced because they go to
-    standard output, where ``cdi-walk`` writes its transitions.
+    standard output, where ``cdi-walk`` writes its transitions. An object may have the name of a
+    type (tidybot's ``cart - cart``: PDDL keeps types and objects apart), which unified-planning
+    refuses unless ``error_used_name`` is off.
     """
     env = get_environment()
     env.credits_stream = None
+    env.error_used_name = False
     return env
 
 
@@ -69,7 +73,9 @@ def read_problem(
     dom, prob = check_readable(domain), check_readable(problem)
     env = env if env is not None else quiet_environment()
     try:
-        return PDDLReader(env).parse_problem(str(dom), str(prob))
+        with warnings.catch_warnings():  # an object named like a type (quiet_environment)
+            warnings.filterwarnings("ignore", "Name .* already defined", UserWarning)
+            return PDDLReader(env).parse_problem(str(dom), str(prob))
     except Exception as exc:  # find out which file is wrong: parse the domain on its own
         with _errors_located(dom):
             PDDLReader(env).parse_problem(str(dom))

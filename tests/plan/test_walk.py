@@ -422,3 +422,12 @@ def test_a_disjunctive_goal_the_domain_does_not_declare_is_read(tmp_path: Path) 
     res = CliRunner().invoke(main, args)
     assert res.exit_code == 0, res.output
     assert len(out.read_text().splitlines()) == 3
+
+
+def test_an_object_named_like_a_type_is_read_without_a_warning(tmp_path: Path) -> None:
+    out = tmp_path / "walk.jsonl"
+    args = [str(WALK / "named.pddl"), str(WALK / "named-p01.pddl"), "-n", "4", "-o", str(out)]
+    res = CliRunner().invoke(main, args)
+    assert res.exit_code == 0, res.output
+    assert res.stderr == f"cdi-walk: wrote 4 transitions to {out}\n"
+    assert '"(at cart l2)": true' in out.read_text()
