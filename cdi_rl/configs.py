@@ -22,9 +22,10 @@ from typing import Any, Literal, TypeVar, Union, get_args, get_origin, get_type_
 
 from cdi_plan.exceptions import InputError
 from cdi_plan.io.toml import key_line, read_toml
-from cdi_rl.presets import method_section
+from cdi_rl.presets import PRESETS, method_section
 
 __all__ = [
+    "CDI_METHODS",
     "METHODS",
     "CDIConfig",
     "EvalConfig",
@@ -40,9 +41,15 @@ __all__ = [
     "method_rewards",
 ]
 
-Method = Literal["sac", "icm", "prm", "bimodel", "bimodel-paper"]
-"""The learning methods: plain SAC, SAC + curiosity, SAC + plan reward machine, both."""
-METHODS: tuple[str, ...] = ("sac", "icm", "prm", "bimodel", "bimodel-paper")
+Method = str
+"""A learning method: a name of :data:`METHODS` (its presets: :data:`cdi_rl.presets.PRESETS`)."""
+METHODS: tuple[str, ...] = tuple(PRESETS)
+"""The methods: the paper's four, ``bimodel-paper``, the baselines, the ablations of ``bimodel``."""
+CDI_METHODS: tuple[str, ...] = tuple(
+    m for m, p in PRESETS.items() if p.get("task", {}).get("scope", "operator") == "operator"
+)
+"""The methods that learn the failed operator from its failure state (``cdi-adapt``'s); the
+others learn the whole task from its start (``[task] scope = "task"``)."""
 
 Combine = Literal["paper", "sum", "extrinsic", "intrinsic"]
 Shaping = Literal["none", "machine", "dense"]
@@ -188,7 +195,7 @@ MAX_SEED = 2**32 - 1
 """The largest seed (NumPy's limit, which SB3 seeds)."""
 
 POOL_TRIES = 10
-"""Reset seeds tried per failure state wanted (``cdi_rl.cdi.failures.TRIES``)."""
+"""Reset seeds tried per failure state wanted (``cdi_rl.learning.failures.TRIES``)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -207,7 +214,7 @@ class TaskConfig:
     record: bool = True
     """Record the symbolic transitions experienced (``transitions.jsonl``, for the learner)."""
     pool: int = 0
-    """Failure states sampled from other episodes for CDI to train from (``cdi_rl.cdi.failures``;
+    """Failure states sampled from other episodes to train from (``cdi_rl.learning.failures``;
     training episodes reset into uniform draws); 0: every episode starts in ``s_f``."""
     held_out: int = 0
     """Held-out failure states every evaluation runs once from (the same for every method and
@@ -216,6 +223,11 @@ class TaskConfig:
     """First reset seed of the pool's episodes (seeds ``pool_seed, pool_seed + 1, ...``)."""
     held_out_seed: int = 100_000
     """First reset seed of the held-out episodes."""
+    scope: Literal["operator", "task"] = "operator"
+    """What ``cdi-train`` learns: ``operator``, the failed operator from its failure states (to
+    ``β``); ``task``, the whole task from each episode's start (to the task's goal; the pure-RL
+    baselines ``sac-task`` and ``ltlgo``: training episodes start where the pool's episodes
+    start, evaluations where the held-out ones do). ``cdi-adapt`` takes ``operator`` only."""
 
     def __post_init__(self) -> None:
         _check(self.horizon > 0, "task.horizon must be positive")
@@ -344,8 +356,8 @@ def config_from_dict(
     """Build a :class:`TrainConfig` from nested mappings (as TOML gives).
 
     ``overrides`` (``method``, ``steps``, ``seed``, ``novelty``, ``world``; ``None`` values
-    ignored) win over ``data``. The method's presets are applied under ``[rewards]`` and
-    ``[cdi]`` (:data:`AIDS`); the config's own keys win over them.
+    ignored) win over ``data``. The method's presets are applied under ``[task]``, ``[rewards]``
+    and ``[cdi]`` (:data:`AIDS`); the config's own keys win over them.
 
     :raises InputError: an unknown key or a value of the wrong type, named with its section.
     """
@@ -359,10 +371,10 @@ def config_from_dict(
     built = {k: v for k, v in top.items() if k not in sections}
     if method not in METHODS:
         raise InputError(f"unknown method {method!r}; known: {', '.join(METHODS)}", path=path)
-    for name in sections - {"rewards", "cdi"}:
+    for name in sections - {"task", "rewards", "cdi"}:
         if name in top:
             built[name] = _build(_section_type(name), _table(top[name], name, path), name, path)
-    for name in ("rewards", "cdi"):  # the method's presets, the config's keys over them
+    for name in ("task", "rewards", "cdi"):  # the method's presets, the config's keys over them
         table = method_section(method, name, _table(top.get(name, {}), name, path))
         built[name] = _build(_section_type(name), table, name, path)
     return _build(TrainConfig, built, "", path)

@@ -12,7 +12,7 @@ from typing import Any
 
 from cdi_plan.exceptions import InputError
 
-__all__ = ["AIDS", "PRESETS", "method_section"]
+__all__ = ["ABLATIONS", "AIDS", "PRESETS", "method_section"]
 
 AIDS: dict[str, tuple[str, str, object]] = {
     "pokes": ("cdi", "explore", "none"),
@@ -41,6 +41,12 @@ _OFF: dict[str, dict[str, object]] = {
     "rewards": {key: off for section, key, off in AIDS.values() if section == "rewards"},
 }
 
+_SPARSE: dict[str, object] = {"combine": "extrinsic", "curiosity": False}
+"""SAC on the machine's reward alone."""
+TASK_HORIZON = 200
+"""Steps per episode of the methods that learn the whole task (twice an operator's 100)."""
+_TASK: dict[str, object] = {"scope": "task", "horizon": TASK_HORIZON}
+
 PRESETS: dict[str, dict[str, dict[str, object]]] = {
     "sac": {"rewards": {"machine": "goal", "combine": "extrinsic", "curiosity": False,
                         "crm": False, "shaping": "none"}, "cdi": _ON["cdi"]},
@@ -52,10 +58,26 @@ PRESETS: dict[str, dict[str, dict[str, object]]] = {
                             **_ON["rewards"]}, "cdi": _ON["cdi"]},
     "bimodel-paper": {"rewards": {"machine": "plan", "combine": "paper", "curiosity": True,
                                   **_OFF["rewards"]}, "cdi": _OFF["cdi"]},
+    "rapidlearn": {"rewards": {"machine": "goal", **_SPARSE, **_OFF["rewards"]},
+                   "cdi": _OFF["cdi"]},
+    "sac-task": {"task": _TASK, "rewards": {"machine": "goal", **_SPARSE, **_OFF["rewards"]},
+                 "cdi": _OFF["cdi"]},
+    "ltlgo": {"task": _TASK, "rewards": {"machine": "plan", **_SPARSE, **_OFF["rewards"]},
+              "cdi": _OFF["cdi"]},
 }  # fmt: skip
 """Each method's ``[rewards]`` and ``[cdi]`` presets (a config's own keys win over them).
 ``bimodel-paper`` is Algorithm 2 as the paper writes it: the ICM and the plan's reward machine
-(``R_m`` on the next checkpoint, else ``R_intrinsic``), the θ rule and ``f_p``, no aid."""
+(``R_m`` on the next checkpoint, else ``R_intrinsic``), the θ rule and ``f_p``, no aid. The
+paper's baselines get no aid either: ``rapidlearn`` (Algorithm 1 + SAC on the sparse ``β``),
+``sac-task`` (SAC on the task's sparse reward from the task's start) and ``ltlgo`` (SAC on the
+reward machine of the known domain's plan of the task, from its start)."""
+
+ABLATIONS: dict[str, str] = {f"bimodel-no-{aid.replace('_', '-')}": aid for aid in AIDS}
+"""The ablation presets: ``bimodel`` with one aid off (``bimodel-no-pokes``, ...) -> the aid."""
+for _name, _aid in ABLATIONS.items():
+    _section, _key, _off = AIDS[_aid]
+    _base = PRESETS["bimodel"]
+    PRESETS[_name] = {**_base, _section: {**_base[_section], _key: _off}}
 
 
 def method_section(

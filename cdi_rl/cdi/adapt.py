@@ -112,9 +112,14 @@ def adapt(
     :param knowledge: the agent's starting knowledge (default: the known domain).
     :param reset_between: start every novelty from the starting knowledge.
     :param overwrite: replace an earlier run in ``out`` (else it is refused).
-    :raises InputError: an unknown world or novelty; ``out`` holds an earlier run and
-        ``overwrite`` is false.
+    :raises InputError: an unknown world or novelty; ``task.scope`` is not ``operator``;
+        ``out`` holds an earlier run and ``overwrite`` is false.
     """
+    if config.task.scope != "operator":
+        raise InputError(
+            f"task.scope = {config.task.scope!r} learns the whole task (cdi-train); the hybrid "
+            'agent learns the failed operator: set task.scope = "operator"'
+        )
     names = list(novelties) if novelties else [config.task.novelty]
     worlds = _worlds(config.task.world, names)
     folder = Path(out)

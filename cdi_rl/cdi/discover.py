@@ -57,7 +57,6 @@ from cdi_rl.cdi.callback import CDICallback
 from cdi_rl.cdi.environment import IPTEnv, make_ipt_env
 from cdi_rl.cdi.experience import Entry
 from cdi_rl.cdi.exploration import run_pokes
-from cdi_rl.cdi.failures import FailurePool
 from cdi_rl.cdi.loop import Loop
 from cdi_rl.cdi.observe import Observer
 from cdi_rl.cdi.repairs import RepairTests
@@ -66,6 +65,7 @@ from cdi_rl.configs import TrainConfig
 from cdi_rl.envs.executors import Executor, SnapshotEnv
 from cdi_rl.envs.world import World
 from cdi_rl.learning.agent import make_agent
+from cdi_rl.learning.failures import FailurePool
 from cdi_rl.rm.machine import RewardMachine
 
 __all__ = ["Prior", "abstract", "discover"]

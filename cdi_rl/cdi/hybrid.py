@@ -28,7 +28,6 @@ from cdi_plan.problem import Problem
 from cdi_plan.regress import regress
 from cdi_rl.cdi.discover import Prior, discover
 from cdi_rl.cdi.experience import Entry, Experience
-from cdi_rl.cdi.failures import FailurePool, sample_failures
 from cdi_rl.cdi.knowledge import Knowledge
 from cdi_rl.cdi.planner import default_planner
 from cdi_rl.cdi.run_files import RunFiles
@@ -37,8 +36,9 @@ from cdi_rl.configs import POOL_TRIES, TrainConfig
 from cdi_rl.envs.executors import ExecutionResult, Executor, execute, run_plan
 from cdi_rl.envs.perception import Perceive
 from cdi_rl.envs.world import World
+from cdi_rl.learning.failures import FailurePool, sample_failures
 
-__all__ = ["HybridAgent", "HybridResult", "StepRecord"]
+__all__ = ["Failure", "HybridAgent", "HybridResult", "StepRecord"]
 
 MAX_REPLANS = 8
 """Re-plans of one task run after discoveries."""
@@ -67,6 +67,20 @@ class HybridResult:
     steps: tuple[StepRecord, ...]
     discoveries: tuple[Discovery, ...] = field(default=(), repr=False)
     message: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class Failure:
+    """Where a run of the plan failed.
+
+    :ivar plan: the plan run.
+    :ivar index: the step that failed.
+    :ivar result: how its executor ended (status, ``s_f``, the world's snapshot there).
+    """
+
+    plan: tuple[Atom, ...]
+    index: int
+    result: ExecutionResult
 
 
 class HybridAgent:
@@ -118,7 +132,7 @@ class HybridAgent:
             plan = self._plan_in(known, self.facts(obs))
             if plan is None:
                 raise InputError("the task has no plan in the known domain in the base world")
-            steps = [self._executor(a) for a in plan]
+            steps = [self.executor(a) for a in plan]
             run_plan(env, steps, self.facts, goal=self.world.task.goal, obs=obs)
         env.pop(close=True)
         return list(env.entries)
@@ -143,10 +157,15 @@ class HybridAgent:
         result = self.planner(domain, self._problem(state, domain))
         return tuple(result.steps) if result.found else None
 
-    def _plan(self, state: State) -> tuple[Atom, ...] | None:
+    def plan(self, state: State) -> tuple[Atom, ...] | None:
+        """Return a plan of the task from ``state`` in the agent's domain (``None``: none)."""
         return self._plan_in(self.knowledge.domain, state)
 
-    def _executor(self, action: Atom) -> Executor:
+    def executor(self, action: Atom) -> Executor:
+        """Return a plan step's executor: learned, a repair's original grounding, the world's.
+
+        :raises InputError: the world has no executor for it.
+        """
         if action.name in self.knowledge.learned:
             return self.knowledge.learned[action.name]
         origin = self.knowledge.repairs.get(action.name)  # a repair: its original grounding
@@ -160,6 +179,24 @@ class HybridAgent:
             raise InputError(f"no executor for {action}: the domain's operator has none")
         return ex
 
+    def first_failure(self, seed: int = 0) -> Failure | None:
+        """Run the task's plan once from ``reset(seed)``, learning nothing; return its failure.
+
+        ``None``: the plan succeeded (or the task has no plan). The baselines that learn from
+        the failure states without Algorithm 2 start here (:mod:`cdi_rl.experiments.bridge`).
+        """
+        env = self.world.make_env()
+        obs, _ = env.reset(seed=seed)
+        plan = self.plan(self.detector(obs))
+        for i, action in enumerate(plan or ()):
+            result = execute(env, self.executor(action), obs, self.detector)
+            if not result.success:
+                env.close()
+                return Failure(tuple(plan or ()), i, result)
+            obs = result.obs
+        env.close()
+        return None
+
     def run(self, seed: int = 0, *, learn: bool = True) -> HybridResult:
         """Run the task once from ``reset(seed)``; learn on failures when ``learn``."""
         goal = self.world.task.goal
@@ -168,9 +205,9 @@ class HybridAgent:
         records: list[StepRecord] = []
         found: list[Discovery] = []
         state = self.detector(obs)
-        plan = self._plan(state)
+        plan = self.plan(state)
         if plan is None:
-            plan = self._plan(self.stated_init)
+            plan = self.plan(self.stated_init)
             if plan is None:
                 return HybridResult(False, (), (), "the task has no plan in the known domain")
             self.log.append("no plan from the perceived state: planning from the stated task")
@@ -179,7 +216,7 @@ class HybridAgent:
                 break
             failure: tuple[int, ExecutionResult] | None = None
             for i, action in enumerate(plan):
-                result = execute(env, self._executor(action), obs, self.detector)
+                result = execute(env, self.executor(action), obs, self.detector)
                 records.append(StepRecord(str(action), result.status, result.steps))
                 obs, state = result.obs, result.end
                 if not result.success:
@@ -199,7 +236,7 @@ class HybridAgent:
             done = execute(env, ex, obs, self.detector)
             records.append(StepRecord(str(ex.action or ex.name), done.status, done.steps))
             obs, state = done.obs, done.end
-            nxt = self._plan(state) if done.success else None
+            nxt = self.plan(state) if done.success else None
             if nxt is None:
                 why = (
                     "no plan after discovery" if done.success else "the discovered executor failed"
@@ -253,10 +290,10 @@ class HybridAgent:
             self.config,
             planner=self.planner,
             prior=Prior(entries=tuple(entries)),
-            executor=self._executor(ipt.failed),
+            executor=self.executor(ipt.failed),
             constrain_failed=result.status != "not_applicable",
             observer=self.files.observer(n),
-            pool=self._pool(plan, i, result),
+            pool=self.failure_pool(plan, i, result),
         )
         self.discoveries.append(discovery)
         if discovery.operator is not None:
@@ -264,7 +301,9 @@ class HybridAgent:
         self.files.write_discovery(n, ipt, discovery)
         return discovery
 
-    def _pool(self, plan: tuple[Atom, ...], i: int, result: ExecutionResult) -> FailurePool | None:
+    def failure_pool(
+        self, plan: tuple[Atom, ...], i: int, result: ExecutionResult
+    ) -> FailurePool | None:
         """Return the failure states to train from and the held-out ones (``[task] pool``).
 
         Other episodes of the world, run with the same plan, that fail at the same step in the
@@ -273,7 +312,7 @@ class HybridAgent:
         c = self.config.task
         if c.pool == 0 and c.held_out == 0:
             return None
-        steps = [self._executor(a) for a in plan]
+        steps = [self.executor(a) for a in plan]
         env = self.world.make_env()
         found = {}
         skipped = 0

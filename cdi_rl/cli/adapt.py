@@ -36,7 +36,7 @@ from cdi_rl.cli.options import (
     read_config,
     refuse_earlier_run,
 )
-from cdi_rl.configs import METHODS, TrainConfig
+from cdi_rl.configs import CDI_METHODS, TrainConfig
 from cdi_rl.learning.run_folder import ADAPT_MARKS
 
 if TYPE_CHECKING:
@@ -60,7 +60,7 @@ _BUDGET = 100_000
 @click.option("--world", default=_DEFAULT.task.world, help="World name.")
 @click.option("--novelty", default=_DEFAULT.task.novelty,
               help="Novelty, or several joined by commas (injected in turn).")  # fmt: skip
-@click.option("--method", type=click.Choice(METHODS), default=_DEFAULT.method,
+@click.option("--method", type=click.Choice(CDI_METHODS), default=_DEFAULT.method,
               help="Reward preset.")  # fmt: skip
 @click.option("--steps", type=STEPS, default=_BUDGET, help="Env-step budget of each CDI run.")
 @click.option("--seed", type=SEED, default=_DEFAULT.seed, help="Seed of SAC and the ICM.")

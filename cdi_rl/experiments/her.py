@@ -1,6 +1,8 @@
-"""The HER baseline: goal-conditioned SAC with hindsight experience replay on ``o_f``'s effects.
+"""The HyGOAL-like baseline: goal-conditioned SAC with hindsight experience replay on ``β``.
 
-The HyGOAL-style baseline of the paper: the failed operator's effects ``β`` are the goal, and
+The paper's HyGOAL baseline (Algorithm 1's failure detection, then goal-conditioned RL with
+HER towards the failed operator's effects): the regressed ``β`` (``o_f``'s effects and what
+the rest of the plan needs of them, the same ``β`` as every method's) is the goal, and
 SB3's :class:`~stable_baselines3.HerReplayBuffer` relabels stored transitions with goals the
 agent did reach. :class:`GoalTaskEnv` turns the task env (cdi-train's, with the *goal* machine:
 one checkpoint, no invariant, the episode ends on success) into a goal-conditioned one:
@@ -12,14 +14,17 @@ one checkpoint, no invariant, the episode ends on success) into a goal-condition
 - ``compute_reward``: ``R`` when every bit matches, else 0, with ``R = rewards.checkpoint +
   rewards.goal`` (what the ``sac`` method is paid on success).
 
-It uses no reward machine, no imagined plan, no shaping, no curiosity. Needs torch and SB3.
+It uses no reward machine, no imagined plan, no shaping, no curiosity. Training episodes start
+in the task's training starts (``[task] pool``), evaluations once from each held-out state.
+The known domain's plan from ``s_f`` is ``o_f`` alone, so the plan's subgoals are ``β``'s
+literals. Needs torch and SB3.
 """
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import gymnasium as gym
 import numpy as np
@@ -121,6 +126,7 @@ def train_her(config: TrainConfig, out: str | Path) -> list[dict[str, float]]:
     from cdi_rl.learning.agent import sac_kwargs
     from cdi_rl.learning.callbacks import EvalCallback
     from cdi_rl.learning.eval_log import read_rows
+    from cdi_rl.learning.task import eval_episodes
     from cdi_rl.learning.train import write_toml
 
     out = Path(out)
@@ -137,7 +143,7 @@ def train_her(config: TrainConfig, out: str | Path) -> list[dict[str, float]]:
         replay_buffer_kwargs=her, **kwargs,
     )  # fmt: skip
     evaluator = EvalCallback(
-        eval_env, rm, out / "eval.csv", config.eval.every, config.eval.episodes
+        eval_env, rm, out / "eval.csv", config.eval.every, eval_episodes(config)
     )
     try:
         model.learn(config.steps, callback=[evaluator])
@@ -161,7 +167,12 @@ def _goal_envs(config: TrainConfig, record: Path) -> tuple[Any, GoalTaskEnv, Goa
     reward = config.rewards.checkpoint + config.rewards.goal
     dead = config.rewards.terminate_on_dead
     envs = []
-    for sink in (record if config.task.record else None, None):
-        inner = make_task_env(task, rm, terminate_on_dead=dead, record=sink)
+    splits: tuple[tuple[Path | None, Literal["train", "eval"]], ...] = (
+        (record if config.task.record else None, "train"), (None, "eval"),
+    )  # fmt: skip
+    for sink, split in splits:
+        inner = make_task_env(
+            task, rm, terminate_on_dead=dead, record=sink, split=split, seed=config.seed
+        )
         envs.append(GoalTaskEnv(inner, task.goal, feature_dim(inner, rm.n_states), reward))
     return rm, envs[0], envs[1]

@@ -8,15 +8,27 @@ of an interrupted run first).
 
 ==================  =================================================================
 ``bimodel``         CDI, the paper's method: ICM + the imagined plans' reward machines
+``bimodel-paper``   Algorithm 2 as written: ICM + plan machine, θ rule, ``f_p``, no aid
 ``prm``             CDI with the imagined plans' machines, no ICM
 ``icm``             CDI with ICM curiosity on the sparse effects reward, no plan machine
 ``sac``             CDI with plain SAC on the sparse effects reward
-``her``             goal-conditioned SAC + hindsight experience replay on the effects (:mod:`.her`)
+``rapidlearn``      RapidLearn-like: Algorithm 1 + SAC on the sparse ``β``, no aid
+``hygoal``          HyGOAL-like: goal-conditioned SAC + HER towards ``β`` (:mod:`.her`)
+``her``             the same as ``hygoal`` (its earlier name)
+``sac-task``        pure RL: SAC on the task's sparse reward from the task's start
+``ltlgo``           LTL&GO-like: SAC on the known domain's plan machine, from the task's start
+``bridge``          a bridge policy: SAC + a "call the planner" action (:mod:`.bridge`)
+``bimodel-no-<aid>`` ``bimodel`` with one aid off (:data:`cdi_rl.presets.ABLATIONS`)
 ``<preset>-oracle`` ``cdi-train`` of the preset on the oracle's task (:func:`train_method`): no
                     CDI loop (no imagination, no pokes, no stop at ``eta``); the machine
                     methods get the oracle's plan (they know the trick), ``sac``/``icm`` only
                     its ``s_f`` and ``beta``. Issue 8's learning check.
 ==================  =================================================================
+
+Every method trains from the same failure states (``[task] pool``) and is evaluated once from
+each of the same held-out states (``[task] held_out``), under the same regressed ``β``;
+``sac-task`` and ``ltlgo`` learn the whole task, from the starts of those same episodes, and
+succeed on the task's goal. docs/experiments.md describes each with the paper's words.
 
 No torch at import: each method imports its learning code when it runs.
 """
@@ -30,6 +42,7 @@ from pathlib import Path
 from cdi_plan.exceptions import InputError
 from cdi_rl.experiments.spec import RunSpec
 from cdi_rl.learning.eval_log import Row, read_rows, write_rows
+from cdi_rl.presets import ABLATIONS
 
 __all__ = [
     "Method",
@@ -124,16 +137,30 @@ def _her(spec: RunSpec, out: Path) -> list[Row]:
     return train_her(spec.config, out)
 
 
+def _bridge(spec: RunSpec, out: Path) -> list[Row]:
+    """Run the bridge policy (:mod:`.bridge`)."""
+    from cdi_rl.experiments.bridge import train_bridge
+
+    return train_bridge(spec.config, out)
+
+
 for _method in (
     Method("bimodel", "bimodel", cdi_method, "CDI: ICM + imagined-plan reward machine"),
     Method("bimodel-paper", "bimodel-paper", cdi_method, "Algorithm 2 as written: no aid"),
     Method("prm", "prm", cdi_method, "CDI's imagined-plan reward machine, no ICM"),
     Method("icm", "icm", cdi_method, "ICM on the sparse effects reward, no machine"),
     Method("sac", "sac", cdi_method, "plain SAC on the sparse effects reward"),
-    Method("her", "sac", _her, "goal-conditioned SAC + HER on the effects"),
+    Method("rapidlearn", "rapidlearn", cdi_method, "RapidLearn-like: SAC on the sparse β, no aid"),
+    Method("hygoal", "rapidlearn", _her, "HyGOAL-like: goal-conditioned SAC + HER towards β"),
+    Method("her", "rapidlearn", _her, "goal-conditioned SAC + HER towards β (= hygoal)"),
+    Method("sac-task", "sac-task", train_method, "pure RL: SAC on the task from its start"),
+    Method("ltlgo", "ltlgo", train_method, "LTL&GO-like: the known plan's machine, from start"),
+    Method("bridge", "rapidlearn", _bridge, "bridge policy: SAC + a call-the-planner action"),
     Method("prm-oracle", "prm", train_method, "cdi-train prm: the oracle's plan (knows the trick)"),
     Method("bimodel-oracle", "bimodel", train_method, "cdi-train bimodel: the oracle's plan + ICM"),
     Method("icm-oracle", "icm", train_method, "cdi-train icm: curiosity, sparse effects reward"),
     Method("sac-oracle", "sac", train_method, "cdi-train sac: SAC on the sparse effects reward"),
 ):
     register_method(_method)
+for _name, _aid in ABLATIONS.items():
+    register_method(Method(_name, _name, cdi_method, f"bimodel without one aid: {_aid}"))

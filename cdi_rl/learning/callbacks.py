@@ -48,10 +48,13 @@ class EvalResult:
     checkpoints_reached: float
 
 
-def evaluate(model: Any, env: Any, rm: RewardMachine, episodes: int) -> EvalResult:
-    """Run ``episodes`` episodes of the deterministic policy on ``env`` (a gym env)."""
-    dist = rm.automaton.distances()
-    d0 = dist[rm.initial] or 0
+def evaluate(model: Any, env: Any, rm: RewardMachine | None, episodes: int) -> EvalResult:
+    """Run ``episodes`` episodes of the deterministic policy on ``env`` (a gym env).
+
+    :param rm: the machine whose checkpoints are counted (``None``: an env without one).
+    """
+    dist = rm.automaton.distances() if rm is not None else None
+    d0 = (dist[rm.initial] or 0) if rm is not None and dist is not None else 0
     succ, rets, lens, reached = [], [], [], []
     for _ in range(episodes):
         obs, _ = env.reset()
@@ -60,8 +63,9 @@ def evaluate(model: Any, env: Any, rm: RewardMachine, episodes: int) -> EvalResu
             action, _ = model.predict(obs, deterministic=True)
             obs, reward, terminated, truncated, info = env.step(action)
             ret, n = ret + float(reward), n + 1
-            d = dist[machine_step(info).after]
-            best = max(best, d0 - d) if d is not None else best
+            if dist is not None:
+                d = dist[machine_step(info).after]
+                best = max(best, d0 - d) if d is not None else best
             success = success or bool(info.get("is_success"))
             done = terminated or truncated
         succ.append(success)

@@ -9,13 +9,21 @@ start gives, for each checkpoint, the gripper's position where it first held (th
 the dense potential). :func:`task_machine` turns the trace into a reward machine and
 :func:`make_task_env` builds the env an agent trains in: every episode starts in ``s_f``, success
 is ``o_f``'s effects, and the machine's one-hot is appended to the observation.
+
+With ``[task] pool`` and ``held_out`` the task also holds failure states of other episodes
+(:func:`~cdi_rl.learning.failures.sample_failures`, the same rule as the hybrid agent's):
+training episodes reset into uniform draws from the pool, evaluations run once from each
+held-out state. With ``[task] scope = "task"`` the agent learns the whole task instead: every
+episode starts at an episode's start (the pool's, the held-out set's, or the failure episode's),
+success is the task's goal, and the plan machine is the known domain's plan of the task (the
+base plan, which the novelty breaks): the pure-RL and LTL&GO-like baselines.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, Literal
 
 import gymnasium as gym
 import numpy as np
@@ -26,21 +34,23 @@ from cdi_plan.io.pddl_read import read_domain
 from cdi_plan.model import State
 from cdi_plan.problem import Goal
 from cdi_plan.regress import regress
-from cdi_rl.configs import RewardsConfig, TaskConfig
+from cdi_rl.configs import POOL_TRIES, RewardsConfig, TaskConfig, TrainConfig
 from cdi_rl.envs import Detector, TransitionRecorder, make_world, oracle_plan, run_plan
-from cdi_rl.envs.executors import Executor
+from cdi_rl.envs.executors import Executor, SnapshotEnv
 from cdi_rl.envs.perception import Perceive, percept
 from cdi_rl.envs.pickplace.operators import BASE_OPERATORS, OBJECT_TYPES, TASK_GOAL
 from cdi_rl.envs.pickplace.oracles import base_plan
 from cdi_rl.envs.pickplace.world import DOMAIN_FILE, PickPlaceWorld
 from cdi_rl.envs.registry import load_world
 from cdi_rl.learning.episodes import EnvTermination, ResetInto, TaskSuccess
+from cdi_rl.learning.failures import FailureState, sample_failures
 from cdi_rl.learning.rewards import DenseWaypoints
 from cdi_rl.rm.machine import RewardConfig, RewardMachine
 from cdi_rl.rm.wrapper import RewardMachineWrapper
 
 __all__ = [
     "AdaptationTask",
+    "eval_episodes",
     "make_task",
     "make_task_env",
     "task_machine",
@@ -69,6 +79,8 @@ class AdaptationTask:
     :ivar trace: the symbolic trace of the imagined plan (facts only), ``s_f`` first.
     :ivar waypoints: the gripper position where the oracle first reached each step.
     :ivar origin: the gripper position in ``s_f``.
+    :ivar train_starts: the snapshots training episodes start in (empty: ``snapshot``).
+    :ivar eval_starts: the snapshots every evaluation runs once from (empty: ``snapshot``).
     """
 
     config: TaskConfig
@@ -82,6 +94,13 @@ class AdaptationTask:
     trace: tuple[State, ...]
     waypoints: np.ndarray
     origin: np.ndarray
+    train_starts: tuple[object, ...] = field(default=(), repr=False)
+    eval_starts: tuple[object, ...] = field(default=(), repr=False)
+
+    def starts(self, split: Literal["train", "eval"]) -> list[object]:
+        """Return the snapshots the episodes of ``split`` start in."""
+        chosen = self.train_starts if split == "train" else self.eval_starts
+        return list(chosen) or [self.snapshot]
 
     def dense_waypoints(self) -> DenseWaypoints:
         """Return the waypoints with their leg lengths, for the dense potential."""
@@ -101,7 +120,8 @@ def make_task(config: TaskConfig, detector: Detector | None = None) -> Adaptatio
     Any pick-and-place simulator (``tabletop``, ``robosuite``): its detector and controllers.
 
     :raises InputError: a world that is not pick-and-place, the base plan does not fail in this
-        world, or its oracle does not reach the failed operator's effects.
+        world, its oracle does not reach the failed operator's effects, or no other episode
+        fails as this one did when a pool or held-out set is asked for.
     """
     world = _pickplace(config)
     det = detector or world.detector(fluents=True)
@@ -111,6 +131,10 @@ def make_task(config: TaskConfig, detector: Detector | None = None) -> Adaptatio
     failed = result.failed
     if failed is None:
         raise InputError(f"the base plan does not fail under novelty {config.novelty!r}")
+    index = len(result.results) - 1
+    pool, held_out = _failure_states(config, env, base_plan(ctl), index, det, failed)
+    if config.scope == "task":
+        return _whole_task(config, env, base_plan(ctl), det, failed, pool, held_out)
     op = BASE_OPERATORS[failed.name]
     plan = base_plan(ctl)
     rest = tuple(ex.action for ex in plan[len(result.results) :] if ex.action is not None)
@@ -136,6 +160,82 @@ def make_task(config: TaskConfig, detector: Detector | None = None) -> Adaptatio
         trace=tuple(trace),
         waypoints=points,
         origin=np.asarray(obs[list(GRIPPER)], dtype=np.float64),
+        train_starts=tuple(f.snapshot for f in pool),
+        eval_starts=tuple(f.snapshot for f in held_out),
+    )
+
+
+def _failure_states(
+    config: TaskConfig,
+    env: gym.Env[Any, Any],
+    plan: list[Executor],
+    index: int,
+    det: Detector,
+    failed: Any,
+) -> tuple[list[FailureState], list[FailureState]]:
+    """Return the pool and the held-out failure states ``[task]`` asks for (Sample_state)."""
+    out: list[list[FailureState]] = []
+    for first, count in ((config.pool_seed, config.pool), (config.held_out_seed, config.held_out)):
+        seeds = range(first, first + POOL_TRIES * count)
+        kept, _ = sample_failures(
+            env.unwrapped, plan, index, det, seeds, count,
+            facts=failed.start.facts, status=failed.status,
+        )  # fmt: skip
+        if count and not kept:
+            raise InputError(
+                f"no episode of seeds {seeds.start}-{seeds.stop - 1} fails as the agent's did "
+                f"({failed.name}, {failed.status}): lower task.pool/task.held_out or move the seeds"
+            )
+        out.append(kept)
+    return out[0], out[1]
+
+
+def _whole_task(
+    config: TaskConfig,
+    env: gym.Env[Any, Any],
+    plan: list[Executor],
+    det: Detector,
+    failed: Any,
+    pool: list[FailureState],
+    held_out: list[FailureState],
+) -> AdaptationTask:
+    """Return the task from its start (``scope = "task"``): the known plan's steps, no waypoints.
+
+    The episodes start where the pool's (the held-out set's) episodes start: the same episodes
+    the operator-scope methods meet their failure in.
+    """
+    unwrapped = env.unwrapped
+    if not isinstance(unwrapped, SnapshotEnv):
+        raise InputError(f"world {config.world!r} has no snapshots: it cannot reset into a start")
+
+    def start_of(seed: int) -> tuple[object, np.ndarray]:
+        obs, _ = env.reset(seed=seed)
+        return unwrapped.snapshot(), np.asarray(obs)
+
+    snapshot, obs = start_of(config.failure_seed)
+    start = det(obs)
+    steps = [ex.termination for ex in plan if isinstance(ex.termination, Goal)]
+    trace = [State(start.facts)]
+    for cond in steps:
+        trace.append(State((trace[-1].facts - cond.negative) | cond.positive))
+    if not TASK_GOAL(trace[-1]):
+        steps.append(TASK_GOAL)
+        trace.append(State(trace[-1].facts | TASK_GOAL.positive))
+    names = tuple(ex.name for ex in plan)[: len(steps)]
+    return AdaptationTask(
+        config=config,
+        failed=failed.name,
+        status=failed.status,
+        start=start,
+        snapshot=snapshot,
+        goal=TASK_GOAL,
+        steps=tuple(steps),
+        names=names,
+        trace=tuple(trace),
+        waypoints=np.zeros((0, len(GRIPPER))),
+        origin=np.asarray(obs[list(GRIPPER)], dtype=np.float64),
+        train_starts=tuple(start_of(f.seed)[0] for f in pool),
+        eval_starts=tuple(start_of(f.seed)[0] for f in held_out),
     )
 
 
@@ -188,9 +288,19 @@ def _waypoints(
     return np.vstack(points)
 
 
+def eval_episodes(config: TrainConfig) -> int:
+    """Return the episodes of one evaluation: one per held-out state, else ``[eval] episodes``."""
+    return config.task.held_out or config.eval.episodes
+
+
 def task_machine(task: AdaptationTask, config: RewardsConfig) -> RewardMachine:
     """Return the task's reward machine: the imagined plan's, or the goal's alone."""
     pay = RewardConfig(checkpoint=config.checkpoint, goal=config.goal, step=config.step)
+    if config.machine == "plan" and task.config.scope == "task":
+        # the known plan's steps, no invariant: what the plan leaves alone (a locked door) is no
+        # rule of the task, and a machine that forbids it would end every episode that tries
+        return RewardMachine.from_plan(list(task.trace), config=pay, numeric="none",
+                                       invariant="none")  # fmt: skip
     if config.machine == "plan":
         return RewardMachine.from_plan(list(task.trace), config=pay, numeric="none")
     goal_state = State((task.trace[0].facts - task.goal.negative) | task.goal.positive)
@@ -207,10 +317,15 @@ def make_task_env(
     record: str | Path | IO[str] | None = None,
     episode_prefix: str = "",
     detector: Detector | None = None,
+    split: Literal["train", "eval"] = "train",
+    seed: int = 0,
 ) -> gym.Env[Any, Any]:
-    """Return the training env: world, recorder, perception, success, horizon, ``s_f``, machine.
+    """Return the training env: world, recorder, perception, success, horizon, starts, machine.
 
     :param record: where to write the symbolic transitions experienced (JSON lines).
+    :param split: ``train``: episodes start in uniform draws from the task's training starts;
+        ``eval``: in each evaluation start in turn.
+    :param seed: the training draws' seed.
     """
     det = detector or _pickplace(task.config).detector(fluents=True)
     env: gym.Env[Any, Any] = make_world(task.config.world, task.config.novelty).unwrapped
@@ -219,7 +334,11 @@ def make_task_env(
             env, record, det, object_types=OBJECT_TYPES, episode_prefix=episode_prefix
         )
     env = EnvTermination(TaskSuccess(Perceive(env, det), task.goal))
-    env = ResetInto(TimeLimit(env, max_episode_steps=task.config.horizon), [task.snapshot])
+    order: Literal["random", "cycle"] = "random" if split == "train" else "cycle"
+    env = ResetInto(
+        TimeLimit(env, max_episode_steps=task.config.horizon), task.starts(split), order=order,
+        seed=seed,
+    )  # fmt: skip
     return RewardMachineWrapper(
         env, rm, lambda obs, info: percept(info), terminate_on_dead=terminate_on_dead
     )

@@ -13,7 +13,8 @@
 
 ``resume=True`` continues from ``checkpoint/``: the run after resuming is the one an
 uninterrupted run would have made (checkpoints are taken at episode boundaries, after the
-step's gradient updates; every RNG is restored). A run stopped before its first checkpoint
+step's gradient updates; every RNG is restored; with ``[task] pool``, the draws of training
+starts are seeded anew from the seed and the step). A run stopped before its first checkpoint
 starts again from scratch. Ctrl-C (or ``SIGTERM``) while learning stops at the next step and
 writes a checkpoint first (a second one stops at once); a run resumed from such a mid-episode
 checkpoint starts a new episode there. Checkpoints are replaced without ever leaving none on disk
@@ -56,7 +57,13 @@ from cdi_rl.learning.run_folder import (
     replace_checkpoint,
 )
 from cdi_rl.learning.stopping import StopCallback, stop_on_signals
-from cdi_rl.learning.task import AdaptationTask, make_task, make_task_env, task_machine
+from cdi_rl.learning.task import (
+    AdaptationTask,
+    eval_episodes,
+    make_task,
+    make_task_env,
+    task_machine,
+)
 from cdi_rl.ltl import to_str
 from cdi_rl.rm.machine import RewardMachine
 
@@ -141,11 +148,14 @@ def train(
     state = _read_state(ckpt) if ckpt is not None else None
     record = _open_record(out, config, state)
     prefix = f"resume{state['step']}-" if state is not None else ""
+    draws = config.seed + (0 if state is None else int(state["step"]))  # the pool's draws
     env = make_task_env(
         task, rm, terminate_on_dead=config.rewards.terminate_on_dead, record=record,
-        episode_prefix=prefix,
+        episode_prefix=prefix, seed=draws,
     )  # fmt: skip
-    eval_env = make_task_env(task, rm, terminate_on_dead=config.rewards.terminate_on_dead)
+    eval_env = make_task_env(
+        task, rm, terminate_on_dead=config.rewards.terminate_on_dead, split="eval"
+    )
     waypoints = task.dense_waypoints() if config.rewards.shaping == "dense" else None
     if ckpt is None or state is None:
         write_toml(config_to_dict(config), out / "config.toml")
@@ -177,7 +187,7 @@ def _learn(
     writer = tensorboard_writer(out / "tb") if tensorboard else None
     bar = ProgressCallback(config.steps, progress) if progress is not None else None
     evaluator = EvalCallback(
-        eval_env, rm, out / "eval.csv", config.eval.every, config.eval.episodes, writer,
+        eval_env, rm, out / "eval.csv", config.eval.every, eval_episodes(config), writer,
         bar.set_success if bar is not None else None,
     )  # fmt: skip
     start = 0 if state is None else int(state["step"])
@@ -322,9 +332,10 @@ def _open_record(out: Path, config: TrainConfig, state: dict[str, Any] | None) -
 def _write_task(task: AdaptationTask, rm: RewardMachine, path: Path) -> None:
     data = {
         "novelty": task.config.novelty,
+        "scope": task.config.scope,
         "failed_operator": task.failed,
         "failure_status": task.status,
-        "failure_state": str(task.start),
+        "failure_state" if task.config.scope == "operator" else "start_state": str(task.start),
         "imagined_plan": list(task.names),
         "checkpoints": [str(c) for c in task.steps],
         "waypoints": task.waypoints.round(4).tolist(),

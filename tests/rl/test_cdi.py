@@ -314,7 +314,7 @@ def test_repair_tests_refute_where_the_operator_still_fails_and_confirm_where_it
 
     agent = HybridAgent(tiny("locked"), load_world("tabletop", "locked"))  # type: ignore[arg-type]
     failed = parse_atom("reach_drop(gripper,can,pick_bin,drop_bin)")
-    executor = agent._executor(failed)
+    executor = agent.executor(failed)
     failure = _failure(agent)
     s_f = failure.start.facts  # type: ignore[attr-defined]
     unlocked = s_f - {parse_atom("locked(door)")}
@@ -458,5 +458,5 @@ def test_a_repair_runs_on_the_executor_of_its_own_grounding_in_any_world() -> No
     knowledge = Knowledge(world.known_domain)
     knowledge.add_repair(repair, str(failed), world.object_types)
     agent = HybridAgent(tiny("locked"), world, knowledge)  # type: ignore[arg-type]
-    ex = agent._executor(parse_atom("(move-if-not-locked-d2)"))
+    ex = agent.executor(parse_atom("(move-if-not-locked-d2)"))
     assert ex is world.executor(failed) and ex.action == failed

@@ -50,17 +50,21 @@ def test_the_grid_and_each_runs_config(tmp_path: Path) -> None:
         200, 2, (16, 16), 1,
     )  # fmt: skip
     her = next(s for s in exp.runs if s.method == "her")
-    # her runs get cdi-train's sac preset (sparse effects reward), no per-method override
-    assert her.config.method == "sac" and her.config.icm.update_every == 2
+    # her runs get the rapidlearn preset (sparse β reward, no aid), no per-method override
+    assert her.config.method == "rapidlearn" and her.config.icm.update_every == 2
     assert her.config.rewards.machine == "goal"
 
 
 def test_every_method_is_registered() -> None:
+    from cdi_rl.presets import ABLATIONS
+
     assert method_names() == (
-        "bimodel", "bimodel-paper", "prm", "icm", "sac", "her",
-        "prm-oracle", "bimodel-oracle", "icm-oracle", "sac-oracle",
+        "bimodel", "bimodel-paper", "prm", "icm", "sac", "rapidlearn", "hygoal", "her",
+        "sac-task", "ltlgo", "bridge", "prm-oracle", "bimodel-oracle", "icm-oracle",
+        "sac-oracle", *ABLATIONS,
     )  # fmt: skip
-    assert get_method("her").preset == "sac"
+    assert get_method("her").preset == get_method("hygoal").preset == "rapidlearn"
+    assert get_method("bridge").preset == "rapidlearn"
 
 
 @pytest.mark.parametrize(
@@ -111,7 +115,7 @@ def test_dry_run_lists_the_runs(tmp_path: Path) -> None:
     assert not (tmp_path / "o").exists()
 
 
-@pytest.mark.parametrize("name", ["paper.toml", "small.toml", "hard.toml"])
+@pytest.mark.parametrize("name", ["small.toml", "hard.toml"])
 def test_the_shipped_experiments_load(name: str) -> None:
     exp = load_experiment(ROOT / "experiments" / name)
     assert exp.methods == ("bimodel", "prm", "icm", "sac", "her")
@@ -121,12 +125,23 @@ def test_the_shipped_experiments_load(name: str) -> None:
         assert len(exp.runs) == 45
         return
     assert exp.novelties == ("hole", "elevated", "obstacle", "locked", "lightoff")
-    if name == "paper.toml":
-        assert (len(exp.seeds), exp.budget, exp.eval_every, exp.n_eval) == (10, 500_000, 20_000,
-                                                                              20)  # fmt: skip
-        assert len(exp.runs) == 250
-    else:
-        assert len(exp.seeds) == 3 and exp.eval_every == 2000
+    assert len(exp.seeds) == 3 and exp.eval_every == 2000
+
+
+@pytest.mark.parametrize("name", ["paper.toml", "ablation.toml"])
+def test_the_protocol_grids_hold_every_method_under_the_same_states(name: str) -> None:
+    from cdi_rl.presets import ABLATIONS
+
+    exp = load_experiment(ROOT / "experiments" / name)
+    assert (len(exp.seeds), exp.budget, len(exp.novelties), len(exp.runs)) == (10, 100_000, 5, 500)
+    if name == "paper.toml":  # CDI, its ablations of the paper and every paper baseline
+        assert {"bimodel", "bimodel-paper", "rapidlearn", "hygoal", "sac-task", "ltlgo",
+                "bridge"} <= set(exp.methods)  # fmt: skip
+    else:  # bimodel, every aid off at once, and each aid off alone
+        assert set(exp.methods) == {"bimodel", "bimodel-paper", *ABLATIONS}
+    tasks = {(r.config.task.pool, r.config.task.held_out, r.config.task.pool_seed,
+              r.config.task.held_out_seed) for r in exp.runs}  # fmt: skip
+    assert tasks == {(50, 20, 1_000, 100_000)}  # one pool and one held-out set for all
 
 
 def test_the_cli_and_backends_load_no_torch_sb3_or_ray() -> None:

@@ -9,11 +9,11 @@ from cdi_plan.exceptions import InputError
 from cdi_plan.model import parse_atom
 from cdi_plan.problem import Goal
 from cdi_rl.cdi.environment import make_ipt_env
-from cdi_rl.cdi.failures import FailurePool, sample_failures
 from cdi_rl.cdi.values import StretchIPT
 from cdi_rl.configs import config_from_dict
 from cdi_rl.envs.pickplace.oracles import base_plan
 from cdi_rl.envs.registry import load_world
+from cdi_rl.learning.failures import FailurePool, sample_failures
 from cdi_rl.rm.machine import RewardMachine
 
 WORLD = load_world("tabletop", "locked")
