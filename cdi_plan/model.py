@@ -166,6 +166,13 @@ class State:
     facts: frozenset[Atom] = frozenset()
     fluents: FluentMap = EMPTY_FLUENTS
 
+    def __copy__(self) -> State:
+        return self
+
+    def __deepcopy__(self, memo: dict[int, object]) -> State:
+        """Return the state itself: it is immutable (SB3 deep-copies every step's ``info``)."""
+        return self
+
     def holds(self, atom: Atom) -> bool:
         """Return whether the boolean ground atom is true in this state."""
         return atom in self.facts

@@ -57,6 +57,17 @@ class MachineStep:
     relabel: bool
     machine: RewardMachine = field(repr=False, compare=False)
 
+    def __copy__(self) -> MachineStep:
+        return self
+
+    def __deepcopy__(self, memo: dict[int, object]) -> MachineStep:
+        """Return the step itself: an immutable value whose machine is shared by design.
+
+        SB3's ``DummyVecEnv`` deep-copies every step's ``info``; copying the machine (and its
+        labelling cache, which grows with the states seen) made each step slower than the last.
+        """
+        return self
+
     @property
     def label(self) -> tuple[str, ...]:
         """Return the atomic formulas that held, as text."""

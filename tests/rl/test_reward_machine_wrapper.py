@@ -151,3 +151,19 @@ def test_detector_vocabulary_is_checked():
 
     with pytest.warns(UnknownAtomWarning, match=r"\(in b\)"):
         RewardMachineWrapper(Corridor(), machine(), Partial())
+
+
+def test_sb3s_copy_of_info_shares_the_immutable_step_and_state():
+    """SB3's DummyVecEnv deep-copies ``info`` every step: the machine must not be copied."""
+    import copy
+
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    rm = machine()
+    vec = DummyVecEnv([lambda: RewardMachineWrapper(Corridor(), rm, ZoneDetector())])
+    vec.reset()
+    _, _, _, infos = vec.step(np.array([[2.0]], np.float32))
+    step = machine_step(infos[0])
+    assert step.machine is rm and copy.deepcopy(step) is step
+    state = State(frozenset({Atom("in", ("a",))}), FluentMap({Atom("x", ()): Fraction(1, 2)}))
+    assert copy.deepcopy(state) is state and copy.copy(state) is state
