@@ -19,11 +19,11 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 from dataclasses import replace
-from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
 
 from cdi_plan.domain import OBJECT, Domain, Signature
 from cdi_plan.exceptions import InputError
+from cdi_plan.io.files import read_utf8
 from cdi_plan.io.pddl_check import check_pddl_domain, check_pddl_problem, check_problem
 from cdi_plan.io.pddl_names import ROOT_TYPE
 from cdi_plan.io.pddl_parse import parse_domain_syntax, parse_problem_syntax
@@ -52,14 +52,10 @@ T = TypeVar("T")
 def read_text(path: str | os.PathLike[str]) -> str:
     """Return the text of a UTF-8 file (a byte-order mark is skipped).
 
-    :raises InputError: the file cannot be read or is not UTF-8 text.
+    :raises InputError: the file cannot be read or is not UTF-8 text (with the line and column
+        of the first byte that is not: :func:`cdi_plan.io.files.read_utf8`).
     """
-    try:
-        return Path(path).read_text(encoding="utf-8-sig")
-    except OSError as e:
-        raise InputError(f"cannot read the file: {e.strerror or e}", str(path)) from None
-    except UnicodeDecodeError as e:
-        raise InputError(f"not UTF-8 text ({e.reason} at byte {e.start})", str(path)) from None
+    return read_utf8(path)
 
 
 # ---- pddl package objects

@@ -14,9 +14,11 @@ import sys
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import IO, Any, TypeVar
+from typing import IO, TypeVar
 
 from cdi_plan.exceptions import InputError
+from cdi_plan.io.json_strict import decoder as strict_decoder
+from cdi_plan.io.json_strict import loads
 from cdi_plan.model import EMPTY_FLUENTS, Atom, FluentMap, Number, State, Transition, parse_atom
 from cdi_plan.model import PARSED_ATOMS as _ATOMS
 
@@ -44,10 +46,6 @@ class Record:
     objects: Mapping[str, str]
 
 
-def _reject_constant(name: str) -> Any:
-    raise InputError(f"{name} is not a number cdi accepts: use finite numbers")
-
-
 def _float(text: str) -> Fraction:
     """Read a JSON number with a fraction or exponent exactly (``0.1`` is ``1/10``)."""
     mantissa, _, exponent = text.lower().partition("e")
@@ -72,35 +70,18 @@ def _short(text: str) -> str:
     return text if len(text) <= 24 else f"{text[:12]}...{text[-6:]}"
 
 
-def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    """Build a JSON object, refusing a key given twice (JSON would keep the last silently)."""
-    out: dict[str, Any] = {}
-    for key, value in pairs:
-        if key in out:
-            raise InputError(f"the key {key!r} appears twice in one object")
-        out[key] = value
-    return out
-
-
 class _Parser:
     """Parse lines, interning states so that equal states share one object."""
 
     def __init__(self) -> None:
         self._states: dict[tuple[frozenset[Atom], FluentMap], State] = {}
-        self._decoder = json.JSONDecoder(
-            parse_float=_float,
-            parse_int=_int,
-            parse_constant=_reject_constant,
-            object_pairs_hook=_unique_keys,
-        )
+        self._decoder = strict_decoder(parse_float=_float, parse_int=_int)
 
     def line(self, text: str) -> tuple[Transition, Mapping[str, str]]:
         try:
-            data = self._decoder.decode(text.rstrip())
-        except json.JSONDecodeError as e:
-            raise InputError(f"not valid JSON: {e.msg}", column=e.colno) from None
-        except RecursionError:
-            raise InputError("not valid JSON: nested too deeply to read") from None
+            data = loads(text.rstrip(), self._decoder)
+        except InputError as e:  # a line of its own: its line is the file's, kept by the caller
+            raise InputError(e.message, column=e.column) from None
         if not isinstance(data, dict):
             raise InputError("each line must be a JSON object with 'state' and 'next_state'")
         unknown = sorted(set(data) - set(KEYS))
@@ -249,9 +230,14 @@ def _decoded(raw: str | bytes, path: str, number: int) -> str:
         return raw
     try:
         return raw.decode("utf-8")
-    except UnicodeDecodeError as e:
-        reason = f"{e.reason} at byte {e.start + 1} of the line"
-        raise InputError(f"not UTF-8 text ({reason})", path, number) from None
+    except UnicodeDecodeError as e:  # the column counts bytes, as read_utf8's does
+        byte = raw[e.start : e.start + 1].hex()
+        raise InputError(
+            f"not UTF-8 text: byte 0x{byte} ({e.reason}); save the file as UTF-8",
+            path,
+            number,
+            e.start + 1,
+        ) from None
 
 
 def number_text(value: Number) -> str:

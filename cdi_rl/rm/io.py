@@ -13,13 +13,13 @@ from __future__ import annotations
 
 import json
 import math
-from collections import Counter
 from fractions import Fraction
 from pathlib import Path
 from typing import Any, TypeVar
 
 from cdi_plan.exceptions import InputError
 from cdi_plan.io.files import read_utf8, write_text_atomic
+from cdi_plan.io.json_strict import loads
 from cdi_plan.model import Atom, FluentMap, State, parse_atom
 from cdi_rl.ltl import Compare, Prop, parse, to_str
 from cdi_rl.rm.machine import RewardMachine, RMEdge
@@ -53,6 +53,7 @@ def from_dict(data: Any, path: str | None = None) -> RewardMachine:
     """
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise InputError(f"not a reward machine: 'format' must be {FORMAT!r}", path)
+    _known_keys(data, _KEYS, "", path)
     atoms = []
     for text in _list(data, "atoms", str, path):
         atom = parse(text, path)
@@ -69,7 +70,22 @@ def from_dict(data: Any, path: str | None = None) -> RewardMachine:
         raise InputError(f"reward machine: {e}", path) from None
 
 
+_KEYS = ("format", "atoms", "initial", "accepting", "states", "edges")
+_EDGE_KEYS = ("source", "target", "guard", "reward")
+
+
+def _known_keys(data: dict[str, Any], keys: tuple[str, ...], at: str, path: str | None) -> None:
+    """Refuse a key :func:`to_dict` does not write (a typo would be ignored otherwise)."""
+    unknown = sorted(set(data) - set(keys))
+    if unknown:
+        raise InputError(
+            f"reward machine: unknown key '{at}{unknown[0]}'; the keys are {', '.join(keys)}",
+            path,
+        )
+
+
 def _edge(data: dict[str, Any], path: str | None) -> RMEdge:
+    _known_keys(data, _EDGE_KEYS, "edges[].", path)
     reward = _field(data, "reward", float, path, "edges[].")
     if not math.isfinite(reward):
         raise InputError(f"reward machine: an edge's reward must be finite, not {reward}", path)
@@ -155,30 +171,11 @@ def read_json(path: str | Path) -> RewardMachine:
 
 
 def _read(path: str | Path) -> Any:
-    """Return the JSON value of a UTF-8 file, strictly: no ``NaN``, no key given twice."""
-    name = str(path)
-    text = read_utf8(path)
+    """Return the JSON value of a UTF-8 file, strictly (:func:`cdi_plan.io.json_strict.loads`)."""
     try:
-        return json.loads(text, parse_constant=_constant, object_pairs_hook=_object)
-    except json.JSONDecodeError as e:
-        raise InputError(f"not valid JSON: {e.msg}", name, e.lineno, e.colno) from None
-    except RecursionError:
-        raise InputError("not valid JSON: nested too deeply to read", name) from None
+        return loads(read_utf8(path))
     except InputError as e:
-        raise e.located(name) from None
-
-
-def _constant(name: str) -> Any:
-    raise InputError(f"not valid JSON: {name} is not a number")
-
-
-def _object(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    data = dict(pairs)
-    if len(data) < len(pairs):
-        seen = Counter(key for key, _ in pairs)
-        twice = next(key for key, count in seen.items() if count > 1)
-        raise InputError(f"not valid JSON for cdi: the key {twice!r} appears twice in an object")
-    return data
+        raise e.located(str(path)) from None
 
 
 def to_dot(rm: RewardMachine, name: str = "reward_machine") -> str:

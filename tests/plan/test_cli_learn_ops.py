@@ -63,7 +63,7 @@ def test_effects_mode_names_operators_after_effects() -> None:
         ("arity-conflict", ":2: (p a b) has 2 argument(s) but 'p' had 1 earlier"),
         ("type-conflict", ":2: object 'a' is declared of type 'table' but earlier of type 'block'"),
         ("boolean-and-numeric", ":1: (p a) is numeric here but boolean earlier"),
-        ("nan", ":1: NaN is not a number"),
+        ("nan", ":1:21: NaN is not a number"),
         ("empty", ":1: the file holds no transitions"),
         ("action-arity", ":2: action (go a b) has 2 argument(s) but 'go' had 1 earlier"),
         ("failure-without-action", ":1: a failed transition ('success': false) needs its 'action'"),
@@ -172,10 +172,10 @@ def test_dash_is_standard_output_for_either_output(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("line", "message"),
     [
-        ('{"state": {"(f)": 1e400}, "next_state": {}}', ":1: 1e400 is out of range"),
-        ('{"state": {"(f)": 1' + "0" * 500 + '}, "next_state": {}}', ":1: 100000000000"),
-        ('{"state": [], "state": [], "next_state": []}', ":1: the key 'state' appears twice"),
-        ('{"state": {"(p)": true, "(p)": false}, "next_state": []}', "'(p)' appears twice"),
+        ('{"state": {"(f)": 1e400}, "next_state": {}}', ":1:19: 1e400 is out of range"),
+        ('{"state": {"(f)": 1' + "0" * 500 + '}, "next_state": {}}', ":1:19: 100000000000"),
+        ('{"state": [], "state": [], "next_state": []}', ":1:15: the key 'state' appears twice"),
+        ('{"state": {"(p)": true, "(p)": false}, "next_state": []}', ":1:25: the key '(p)'"),
         ('{"state": ' + "[" * 100_000 + "]" * 100_000 + ', "next_state": []}', "nested too deep"),
     ],
 )
@@ -201,7 +201,9 @@ def test_a_file_that_is_not_utf8_names_its_line(tmp_path: Path) -> None:
     src = tmp_path / "bin.jsonl"
     src.write_bytes(BW.encode() + b"\xff\xfe\x00garbage\n")
     res = run(str(src))
-    assert res.exit_code == 2 and res.stderr.startswith(f"cdi-learn-ops: {src}:3: not UTF-8")
+    assert res.exit_code == 2 and res.stderr.startswith(
+        f"cdi-learn-ops: {src}:3:1: not UTF-8 text: byte 0xff (invalid start byte)"
+    )
 
 
 def test_ctrl_c_exits_130_with_one_line_and_keeps_the_old_output(tmp_path: Path) -> None:

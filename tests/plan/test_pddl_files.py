@@ -415,3 +415,13 @@ def test_a_file_is_never_read_with_the_names_of_the_file_read_before() -> None:
     parse_domain_text(first)
     with pytest.raises(InputError, match=r"^b\.pddl:2:\d+: invalid PDDL domain: Constant 'foo'"):
         parse_domain_text(second, "b.pddl")
+
+
+def test_a_byte_that_is_not_utf8_names_its_line_and_column(tmp_path: Path) -> None:
+    path = tmp_path / "d.pddl"
+    path.write_bytes(b"(define (domain d)\n  ; caf\xe9\n  (:predicates (p)))\n")
+    with pytest.raises(InputError) as info:
+        read_domain(path)
+    assert str(info.value) == (
+        f"{path}:2:8: not UTF-8 text: byte 0xe9 (invalid continuation byte); save the file as UTF-8"
+    )

@@ -59,8 +59,8 @@ def test_equal_states_are_shared() -> None:
 BAD = {
     "missing-next-state": "2: 'next_state' is missing",
     "malformed-json": "1:65: not valid JSON",
-    "nan": "1: NaN is not a number",
-    "infinity": "1: Infinity is not a number",
+    "nan": "1:21: NaN is not a number",
+    "infinity": "1:21: Infinity is not a number",
     "negative-cost": "1: 'cost' must be a number > 0",
     "bad-atom": "1: 'state': '(p a' is not an atom",
     "unknown-key": "1: unknown key 'nextstate'",

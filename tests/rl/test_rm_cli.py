@@ -120,8 +120,9 @@ def test_an_output_that_is_the_input_is_refused(tmp_path: Path) -> None:
     ("content", "message"),
     [
         (b"\x89PNG\r\n\x1a\n\x00\x00", ":1:1: not UTF-8 text: byte 0x89"),
-        (b'{"format": 1e400}', ": not a reward machine: 'format' must be"),
-        (b'{"a": 1, "a": 2}', ": not valid JSON for cdi: the key 'a' appears twice in an"),
+        (b'{"format": 1e400}', ":1:12: 1e400 is out of range"),
+        (b'{"a": 1,\n "a": 2}', ":2:2: the key 'a' appears twice in one object"),
+        (b'{"format": "cdi-reward-machine/1", "atom": []}', ": reward machine: unknown key 'atom'"),
         (b"[" * 100_000, ": not valid JSON: nested too deeply to read"),
         (
             b'{"format": "cdi-reward-machine/1", "atoms": "x"}',
