@@ -55,6 +55,7 @@ __all__ = [
     "check_outputs",
     "command",
     "elapsed",
+    "on_interrupt",
     "open_input",
     "progress",
     "progress_bar",
@@ -143,6 +144,22 @@ class CdiCommand(click.Command):
             except _BrokenPipe:
                 code = _quiet_broken_pipe()
         sys.exit(code)
+
+
+@contextlib.contextmanager
+def on_interrupt(note: Callable[[], str]) -> Iterator[None]:
+    """Say, when Ctrl-C or ``SIGTERM`` stops the block, what was kept and how to go on.
+
+    The line becomes ``cdi-NAME: interrupted: NOTE`` (``terminated: NOTE``), the exit status
+    130 (143) as ever; ``note()`` is called once the stack has unwound (so it sees what the
+    interrupted code left on disk).
+    """
+    try:
+        yield
+    except KeyboardInterrupt:
+        raise Failure(f"interrupted: {note()}", INTERRUPTED) from None
+    except _Terminated:
+        raise Failure(f"terminated: {note()}", TERMINATED) from None
 
 
 def command(name: str, exit_status: str) -> Callable[[Callable[..., Any]], CdiCommand]:

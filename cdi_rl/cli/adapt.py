@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 
 import click
 
-from cdi_plan.cli.common import NO_RESULT, OK, Failure, command, progress_option
+from cdi_plan.cli.common import NO_RESULT, OK, Failure, command, on_interrupt, progress_option
 from cdi_rl.cli.options import (
     SEED,
     STEPS,
@@ -75,6 +75,7 @@ _BUDGET = 100_000
     help="Start from this knowledge folder (written by an earlier run).",
 )  # fmt: skip
 @click.option("--reset-knowledge", is_flag=True, help="Base knowledge for every novelty.")
+@click.option("--resume", is_flag=True, hidden=True)  # refused, with the reason and the way on
 @progress_option
 def main(
     world: str,
@@ -88,12 +89,15 @@ def main(
     overwrite: bool,
     knowledge_dir: str | None,
     reset_knowledge: bool,
+    resume: bool,
     no_progress: bool,
 ) -> int:
     """Adapt to novelties: discover the missing operator and the policy that executes it.
 
     An option not given takes the value of the --config file, else its default.
     """
+    if resume:
+        raise Failure(_NO_RESUME)
     options = given(world=world, method=method, steps=steps, seed=seed, novelty=novelty)
     names = [n.strip() for n in options.pop("novelty", "").split(",") if n.strip()]
     if names:
@@ -106,6 +110,25 @@ def main(
     run = Path(out) if out else Path("runs") / f"adapt-{'-'.join(names)}"
     if not overwrite:
         refuse_earlier_run(run, ADAPT_MARKS, "pass --overwrite")
+    with on_interrupt(lambda: _how_to_go_on(run, names, reset_knowledge)):
+        report = _adapt(config, run, names, knowledge_dir, reset_knowledge, no_progress,
+                        given(episode=episode).get("episode"), overwrite)  # fmt: skip
+    _print(report)
+    click.echo(f"run folder {run}")
+    return OK if report.success else NO_RESULT
+
+
+def _adapt(
+    config: TrainConfig,
+    run: Path,
+    names: list[str],
+    knowledge_dir: str | None,
+    reset_knowledge: bool,
+    no_progress: bool,
+    episode: int | None,
+    overwrite: bool,
+) -> AdaptReport:
+    """Load the learning stack and the starting knowledge, and run :func:`adapt`."""
     try:  # torch, SB3 and unified-planning load here
         from cdi_rl.cdi.adapt import adapt
         from cdi_rl.cdi.knowledge import Knowledge
@@ -115,16 +138,35 @@ def main(
         if knowledge_dir is not None:
             world_view = load_world(config.task.world, config.task.novelty)
             knowledge = Knowledge.load(Path(knowledge_dir), world_view.detector())
-        report = adapt(
+        return adapt(
             config, run, names, knowledge=knowledge, reset_between=reset_knowledge,
-            progress=progress_stream(no_progress), seed=given(episode=episode).get("episode"),
-            overwrite=overwrite,
+            progress=progress_stream(no_progress), seed=episode, overwrite=overwrite,
         )  # fmt: skip
     except ImportError as e:
         raise dependency_failure(e) from None
-    _print(report)
-    click.echo(f"run folder {run}")
-    return OK if report.success else NO_RESULT
+
+
+_NO_RESUME = (
+    "--resume: a CDI run cannot be resumed part-way (the hybrid agent, the imaginary domain and "
+    "the learner are not checkpointed, and T_adapt counts from the failure); go on from the "
+    "knowledge of a finished novelty: cdi-adapt --knowledge OUT/NOVELTY/knowledge --novelty "
+    "THE-REST --out NEW, or run again with --overwrite (docs/adapt.md)"
+)
+
+
+def _how_to_go_on(run: Path, names: list[str], reset_knowledge: bool) -> str:
+    """Return what a stopped run left in ``run`` and how to go on from it."""
+    done = [n for n in names if (run / n / "knowledge").is_dir()]  # saved once a novelty ends
+    rest = names[len(done) :]
+    if not done or not rest:
+        return f"{run} holds an incomplete run: run it again with --overwrite"
+    start = (
+        "--reset-knowledge" if reset_knowledge else f"--knowledge {run / done[-1] / 'knowledge'}"
+    )
+    return (
+        f"{run} holds the finished {', '.join(done)}; go on with: cdi-adapt {start} --novelty "
+        f"{','.join(rest)} --out NEW"
+    )
 
 
 def _print(report: AdaptReport) -> None:

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import click
 
-from cdi_plan.cli.common import INTERRUPTED, NO_RESULT, Failure, command
+from cdi_plan.cli.common import NO_RESULT, Failure, command, on_interrupt
 from cdi_plan.io.files import write_text_atomic
 from cdi_rl.cli.options import dependency_failure
 from cdi_rl.experiments.backends import BACKENDS, run_specs
@@ -38,6 +38,7 @@ from cdi_rl.experiments.runs import (
     run_status,
 )
 from cdi_rl.experiments.spec import RunSpec
+from cdi_rl.learning.run_folder import ADAPT_MARKS, TRAIN_MARKS, holds_run
 
 __all__ = ["main", "pending_runs"]
 
@@ -81,14 +82,18 @@ def main(
     if dry_run:
         _list(exp, root)
         return None
-    try:
-        failures = [] if report_only else _run(exp, root, backend, workers, address)
-        results = [r for r in (read_result(s, root) for s in exp.runs) if r is not None]
-        paths = write_report(exp, results, root, ref)
-    except ImportError as e:
-        raise dependency_failure(e) from None
-    except KeyboardInterrupt:
-        raise Failure("interrupted; run the same command again to resume", INTERRUPTED) from None
+    if holds_run(root, (*TRAIN_MARKS, *ADAPT_MARKS)):  # its report files would mix with it
+        raise Failure(
+            f"{root}: the folder holds a cdi-train or cdi-adapt run, not an experiment: choose "
+            "another --out"
+        )
+    with on_interrupt(lambda: "run the same command again to resume"):
+        try:
+            failures = [] if report_only else _run(exp, root, backend, workers, address)
+            results = [r for r in (read_result(s, root) for s in exp.runs) if r is not None]
+            paths = write_report(exp, results, root, ref)
+        except ImportError as e:
+            raise dependency_failure(e) from None
     click.echo(f"{len(results)} of {len(exp.runs)} runs finished; wrote "
                + ", ".join(str(p) for p in paths))  # fmt: skip
     if failures:

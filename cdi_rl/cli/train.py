@@ -19,7 +19,7 @@ from typing import Any
 
 import click
 
-from cdi_plan.cli.common import INTERRUPTED, Failure, command, progress_option
+from cdi_plan.cli.common import Failure, command, on_interrupt, progress_option
 from cdi_rl.cli.options import (
     SEED,
     STEPS,
@@ -33,7 +33,7 @@ from cdi_rl.cli.options import (
     resumable,
 )
 from cdi_rl.configs import METHODS, TrainConfig, config_to_dict
-from cdi_rl.learning.run_folder import TRAIN_MARKS
+from cdi_rl.learning.run_folder import TRAIN_MARKS, checkpoint_step, find_checkpoint, holds_run
 
 __all__ = ["main"]
 
@@ -85,26 +85,34 @@ def main(
         run = Path(out) if out else _default_out(config)
         refuse_earlier_run(run, TRAIN_MARKS, "go on with --resume")
     check_pickplace(config.task)
-    try:
-        from cdi_rl.learning.train import RunInterrupted, train  # torch and SB3 load here
+    with on_interrupt(lambda: _how_to_go_on(run)):
+        try:
+            from cdi_rl.learning.train import train  # torch and SB3 load here
 
-        result = train(
-            config, run, resume=resume, progress=progress_stream(no_progress),
-            tensorboard=tensorboard,
-        )  # fmt: skip
-    except ImportError as e:
-        raise dependency_failure(e) from None
-    except RunInterrupted as e:
-        raise Failure(
-            f"interrupted: checkpoint at step {e.step} written; go on with: cdi-train --resume "
-            f"--out {e.out}",
-            INTERRUPTED,
-        ) from None
+            result = train(
+                config, run, resume=resume, progress=progress_stream(no_progress),
+                tensorboard=tensorboard,
+            )  # fmt: skip
+        except ImportError as e:
+            raise dependency_failure(e) from None
     resumed = "" if result.resumed_from is None else f" (resumed from step {result.resumed_from})"
     click.echo(
         f"{config.method} on {config.task.novelty}: {result.steps} steps{resumed}, "
         f"success rate {result.success_rate:.2f}; run folder {result.out}"
     )
+
+
+def _how_to_go_on(run: Path) -> str:
+    """Return what a stopped run left in ``run``, and the command that goes on with it."""
+    again = f"cdi-train --resume --out {run}"
+    if not holds_run(run, TRAIN_MARKS):
+        return "the run had not started"
+    checkpoint = find_checkpoint(run)
+    if checkpoint is None:
+        return f"no checkpoint yet: {again} starts the run again"
+    step = checkpoint_step(checkpoint)
+    at = "" if step is None else f" at step {step}"
+    return f"checkpoint{at} in {checkpoint}; go on with: {again}"
 
 
 def _default_out(config: TrainConfig) -> Path:

@@ -11,7 +11,9 @@ run folder and only then removes the old one. At every moment a complete checkpo
 
 from __future__ import annotations
 
+import json
 import shutil
+import zipfile
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -22,6 +24,7 @@ __all__ = [
     "CHECKPOINT",
     "MARK",
     "TRAIN_MARKS",
+    "checkpoint_step",
     "clear",
     "find_checkpoint",
     "holds_run",
@@ -63,6 +66,19 @@ def find_checkpoint(out: Path) -> Path | None:
         if (out / name / MARK).is_file():
             return out / name
     return None
+
+
+def checkpoint_step(checkpoint: Path) -> int | None:
+    """Return the env step a checkpoint was taken at, without torch; ``None``: unreadable.
+
+    It is the ``num_timesteps`` SB3 saves in the ``data`` member of ``model.zip``.
+    """
+    try:
+        with zipfile.ZipFile(checkpoint / "model.zip") as archive:
+            step = json.loads(archive.read("data"))["num_timesteps"]
+    except (OSError, KeyError, ValueError, TypeError, zipfile.BadZipFile):
+        return None
+    return step if isinstance(step, int) else None
 
 
 def recover_checkpoint(out: Path) -> Path | None:

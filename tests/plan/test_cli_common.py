@@ -11,6 +11,7 @@ import click
 import pytest
 from click.testing import CliRunner
 
+from cdi_plan.cli import common
 from cdi_plan.cli.common import (
     NO_RESULT,
     TIMEOUT,
@@ -179,3 +180,21 @@ def test_progress_is_shown_on_a_terminal_only_and_never_with_no_progress(
     assert list(progress(range(3), enabled=True, total=3, desc="walking")) == [0, 1, 2]
     assert _FakeBar.made[0]["file"] is sys.stderr and _FakeBar.made[0]["desc"] == "walking"
     assert _FakeBar.made[-1] == {"closed": 3.0}
+
+
+@pytest.mark.parametrize(
+    ("error", "code", "line"),
+    [
+        (KeyboardInterrupt(), 130, "cdi-toy: interrupted: kept 3 steps"),
+        (common._Terminated(), 143, "cdi-toy: terminated: kept 3 steps"),
+    ],
+)
+def test_a_note_says_what_an_interruption_kept(error: BaseException, code: int, line: str) -> None:
+    kept: list[int] = []
+
+    def action() -> None:
+        with common.on_interrupt(lambda: f"kept {len(kept)} steps"):
+            kept.extend([1, 2, 3])  # the note sees the state the stack unwound to
+            raise error
+
+    assert _run(action) == (code, "", line + "\n")

@@ -8,6 +8,7 @@ import pytest
 from click.testing import CliRunner
 
 from cdi_plan.exceptions import InputError
+from cdi_rl.cli import adapt as adapt_cli
 from cdi_rl.cli.adapt import main
 
 
@@ -102,3 +103,26 @@ def test_a_second_run_in_the_same_folder_needs_overwrite(tmp_path: Path) -> None
     assert code == 0, err
     assert sorted(p.name for p in out.iterdir()) == ["adapt.json", "base", "config.toml",
                                                      "notes.txt"]  # fmt: skip
+
+
+def test_resume_is_refused_with_the_reason_and_the_way_on(tmp_path: Path) -> None:
+    code, stdout, stderr = _run("--resume", "--out", str(tmp_path / "run"))
+    assert (code, stdout) == (2, "") and stderr.count("\n") == 1
+    assert stderr.startswith("cdi-adapt: --resume: a CDI run cannot be resumed part-way")
+    assert "--knowledge OUT/NOVELTY/knowledge" in stderr and not (tmp_path / "run").exists()
+
+
+def test_an_interruption_says_how_to_go_on(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    names = ["locked", "lightoff", "hole"]
+    again = f"{run} holds an incomplete run: run it again with --overwrite"
+    assert adapt_cli._how_to_go_on(run, names, False) == again
+    (run / "locked" / "knowledge").mkdir(parents=True)
+    assert adapt_cli._how_to_go_on(run, names, False) == (
+        f"{run} holds the finished locked; go on with: cdi-adapt --knowledge "
+        f"{run / 'locked' / 'knowledge'} --novelty lightoff,hole --out NEW"
+    )
+    assert "cdi-adapt --reset-knowledge --novelty lightoff,hole" in adapt_cli._how_to_go_on(
+        run, names, True
+    )
+    assert adapt_cli._how_to_go_on(run, ["locked"], False) == again

@@ -141,3 +141,18 @@ def test_the_cli_and_backends_load_no_torch_sb3_or_ray() -> None:
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT
     )
     assert out.stdout.strip() == "[]"
+
+
+@pytest.mark.parametrize("mark", ["config.toml", "adapt.json"])
+def test_the_run_folder_of_cdi_train_or_cdi_adapt_is_refused(tmp_path: Path, mark: str) -> None:
+    toml = tmp_path / "g.toml"
+    toml.write_text(GOOD, encoding="utf-8")
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / mark).write_text("")
+    result = CliRunner().invoke(main, [str(toml), "--out", str(out), "--report-only"])
+    assert result.exit_code == 2 and result.stderr == (
+        f"cdi-experiment: {out}: the folder holds a cdi-train or cdi-adapt run, not an "
+        "experiment: choose another --out\n"
+    )
+    assert [p.name for p in out.iterdir()] == [mark]

@@ -108,3 +108,17 @@ def test_what_holds_a_run(tmp_path: Path) -> None:
     assert not is_empty(tmp_path) and not holds_run(tmp_path)
     (tmp_path / "config.toml").write_text("")
     assert holds_run(tmp_path) and not holds_run(tmp_path, ("eval.csv",))
+
+
+def test_the_checkpoint_step_is_read_without_torch(tmp_path: Path) -> None:
+    import json
+    import zipfile
+
+    ckpt = tmp_path / "checkpoint"
+    ckpt.mkdir()
+    assert run_folder.checkpoint_step(ckpt) is None  # no model.zip
+    with zipfile.ZipFile(ckpt / "model.zip", "w") as z:
+        z.writestr("data", json.dumps({"num_timesteps": 1234}))
+    assert run_folder.checkpoint_step(ckpt) == 1234
+    (ckpt / "model.zip").write_bytes(b"not a zip")
+    assert run_folder.checkpoint_step(ckpt) is None

@@ -309,13 +309,13 @@ def test_a_signal_writes_a_checkpoint_that_resumes(
     assert sorted(p.name for p in out.iterdir()) == [
         "checkpoint", "config.toml", "eval.csv", "task.json", "transitions.jsonl"
     ]  # fmt: skip
-    if sig == signal.SIGTERM:
-        assert stderr == "cdi-train: terminated\n"
-        return
+    how = "interrupted" if sig == signal.SIGINT else "terminated"
     assert stderr == (
-        f"cdi-train: interrupted: checkpoint at step {step} written; go on with: cdi-train "
-        f"--resume --out {out}\n"
+        f"cdi-train: {how}: checkpoint at step {step} in {out / 'checkpoint'}; go on with: "
+        f"cdi-train --resume --out {out}\n"
     )
+    if sig == signal.SIGTERM:
+        return
     code, stdout, stderr = run_cli("--resume", "--out", str(out), "--steps", str(step + 30))
     assert code == 0, stderr
     assert f"sac on locked: {step + 30} steps (resumed from step {step})" in stdout
@@ -328,3 +328,13 @@ def test_a_missing_dependency_is_one_line_exit_2(
     code, _, stderr = run_cli("--out", str(tmp_path / "run"))
     assert code == 2 and stderr.startswith("cdi-train: import of cdi_rl.learning.train halted")
     assert stderr.count("\n") == 1
+
+
+def test_an_interruption_says_how_to_go_on(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    assert train_cli._how_to_go_on(run) == "the run had not started"
+    run.mkdir()
+    (run / "config.toml").write_text("")
+    assert train_cli._how_to_go_on(run) == (
+        f"no checkpoint yet: cdi-train --resume --out {run} starts the run again"
+    )
