@@ -88,23 +88,26 @@ def _change(result: ExecutionResult, fluents: bool) -> str:
     return " ".join(parts) if parts else "(no change)"
 
 
-def _print_episode(index: int, seed: int, plan: PlanRun, start: State, fluents: bool) -> None:
-    click.echo(f"episode {index} (seed {seed})")
-    click.echo(f"  {'start':<20} {_facts(start)}")
+def _print_episode(index: int, seed: int, plan: PlanRun, start: State, o: _Options) -> None:
+    o.say(f"episode {index} (seed {seed})")
+    o.say(f"  {'start':<20} {_facts(start)}")
     for r in plan.results:
-        click.echo(f"  {r.name:<20} {r.status:<14} {r.steps:>3} steps  {_change(r, fluents)}")
+        o.say(f"  {r.name:<20} {r.status:<14} {r.steps:>3} steps  {_change(r, o.fluents)}")
     verdict = (
         "goal reached"
         if plan.success
         else f"FAILED at {plan.failed.name if plan.failed else 'goal'}"
     )
-    click.echo(f"  -> {verdict} in {plan.steps} steps")
+    o.say(f"  -> {verdict} in {plan.steps} steps")
 
 
 if TYPE_CHECKING:
     _SizeParam = click.ParamType[Fraction | None]
 else:  # click < 8.2 has no generic ParamType
     _SizeParam = click.ParamType
+
+
+_LOW, _HIGH = Fraction(1, 10**9), Fraction(10**9)
 
 
 class _Grid(_SizeParam):
@@ -126,6 +129,8 @@ class _Grid(_SizeParam):
             self.fail(f"{value!r} is not a number such as 1/100, nor 'none'", param, ctx)
         if size <= 0:
             self.fail(f"{value!r} is not positive", param, ctx)
+        if not _LOW <= size <= _HIGH:  # cells beyond a double's range: a grid of 0 or inf
+            self.fail(f"{value!r} is out of range: a cell size is in [1e-9, 1e9] m", param, ctx)
         return size
 
 
@@ -139,6 +144,13 @@ class _Options:
     fluents: bool
     grid: Fraction | None
     progress: bool
+    trace_on_stderr: bool
+    """``--record -`` or ``--render -``: standard output holds that file, so the trace goes to
+    standard error."""
+
+    def say(self, text: str) -> None:
+        """Print a line of the trace."""
+        click.echo(text, err=self.trace_on_stderr)
 
 
 @command("cdi-world", exit_status=_EXIT)
@@ -149,9 +161,11 @@ class _Options:
 @click.option("--seed", type=SEED, default=0, help="Seed of the first episode.")
 @click.option("--episodes", type=click.IntRange(min=1), default=1, help="Episodes to run.")
 @click.option("--render", "render_path", metavar="FILE",
-              help="Save a top and side view of the last episode's end here (PNG).")  # fmt: skip
+              help="Save a top and side view of the last episode's end here (PNG; '-': "
+                   "standard output, the trace then on standard error).")  # fmt: skip
 @click.option("--record", "record_path", metavar="FILE",
-              help="Write the symbolic transitions here (JSON lines).")  # fmt: skip
+              help="Write the symbolic transitions here (JSON lines; '-': standard output, "
+                   "the trace then on standard error).")  # fmt: skip
 @click.option("--labelled", is_flag=True, help="With --record: one labelled line per executor.")
 @click.option("--fluents", is_flag=True, help="Also print the numeric fluents after each step.")
 @click.option("--grid", type=_Grid(), default="1/100",
@@ -171,15 +185,14 @@ def main(
     no_progress: bool,
 ) -> int:
     """Run episodes of a pick-and-place world and print their symbolic traces."""
-    if "-" in (record_path, render_path):
-        raise Failure("standard output holds the trace: --record and --render name files")
     check_outputs({"--render": render_path, "--record": record_path})
     if seed + episodes - 1 > MAX_SEED:
         raise Failure(f"--seed {seed} with --episodes {episodes} goes past seed {MAX_SEED}")
-    options = _Options(world, novelty, oracle, fluents, grid, not no_progress)
+    to_stdout = "-" in (record_path, render_path)
+    options = _Options(world, novelty, oracle, fluents, grid, not no_progress, to_stdout)
     try:
         with contextlib.ExitStack() as stack:
-            sink = stack.enter_context(atomic_output(record_path)) if record_path else None
+            sink = _sink(stack, record_path)
             ok = _run(options, seed, episodes, sink, labelled, render_path)
     except ImportError as e:
         raise dependency_failure(e) from None
@@ -206,28 +219,39 @@ def _run(
     if sink is not None:
         recorder = env = TransitionRecorder(trail, sink, detector, object_types=OBJECT_TYPES)
     kind = "oracle" if o.oracle else "base"
-    click.echo(
-        f"world {o.world}, novelty {o.novelty}, {kind} plan: {' -> '.join(e.name for e in plan)}"
-    )
+    o.say(f"world {o.world}, novelty {o.novelty}, {kind} plan: {' -> '.join(e.name for e in plan)}")
     successes = 0
     try:
         for i in progress(range(episodes), enabled=o.progress, total=episodes, unit="episode"):
             obs, _ = env.reset(seed=seed + i)
             result = run_plan(env, plan, detector, goal=TASK_GOAL, obs=obs,
                               recorder=recorder if labelled else None)  # fmt: skip
-            _print_episode(i, seed + i, result, detector(obs), o.fluents)
+            _print_episode(i, seed + i, result, detector(obs), o)
             successes += result.success
-        click.echo(f"success: {successes}/{episodes} episodes")
+        o.say(f"success: {successes}/{episodes} episodes")
         if render_path is not None:  # before close: a MuJoCo world renders from its live state
             title = f"{o.world}: {o.novelty} ({kind} plan, seed {seed + episodes - 1})"
-            _render(trail, Path(render_path), title)
+            _render(trail, render_path, title, o)
     finally:
         env.close()
     return successes == episodes
 
 
-def _render(trail: _Trail, path: Path, title: str) -> None:
-    """Draw the world's state into a temporary file, then move its bytes to ``path``."""
+def _sink(stack: contextlib.ExitStack, record_path: str | None) -> IO[str] | None:
+    """Return where the transitions go: an atomic file, standard output (``-``) or nowhere."""
+    if record_path is None:
+        return None
+    if record_path == "-":
+        return click.get_text_stream("stdout")
+    return stack.enter_context(atomic_output(record_path))
+
+
+def _render(trail: _Trail, render_path: str, title: str, o: _Options) -> None:
+    """Draw the world's state into a temporary file, then move its bytes to ``render_path``.
+
+    ``-`` is standard output.
+    """
+    path = Path("picture.png" if render_path == "-" else render_path)
     from cdi_rl.envs.tabletop.render import render_world
 
     base = trail.unwrapped
@@ -240,10 +264,13 @@ def _render(trail: _Trail, path: Path, title: str) -> None:
         else:
             raise InputError(f"--render cannot draw the world {type(base).__name__}")
         (drawn,) = Path(folder).iterdir()  # the drawer may add a suffix (.png)
+        if render_path == "-":
+            click.get_binary_stream("stdout").write(drawn.read_bytes())
+            return
         target = path.with_name(drawn.name)
         with atomic_output(target) as f:
             f.buffer.write(drawn.read_bytes())
-    click.echo(f"picture: {target}")
+    o.say(f"picture: {target}")
 
 
 if __name__ == "__main__":

@@ -123,8 +123,30 @@ def test_outputs_that_cannot_be_written_are_refused_before_running(
     for target, why in [(tmp_path / "no" / "x", "the folder"), (tmp_path, "is a folder")]:
         code, out, err = _run(option, str(target))
         assert (code, out) == (2, "") and err.startswith(f"cdi-world: {target}") and why in err
-    code, _, err = _run(option, "-")
-    assert code == 2 and "name files" in err
+
+
+def test_dash_records_to_standard_output_and_moves_the_trace_to_standard_error() -> None:
+    from cdi_plan.io.transitions import iter_records
+
+    code, out, err = _run("--novelty", "locked", "--oracle", "--record", "-", "--labelled")
+    assert code == 0 and "success: 1/1 episodes" in err and "success" not in out.split("{")[0]
+    records = list(iter_records(out.splitlines(), "<stdout>"))
+    assert [str(r.transition.action) for r in records][-1] == "(drop gripper can drop_bin)"
+    code, _, err = _run("--record", "-", "--render", "-")
+    assert code == 2 and "cannot both be standard output" in err
+
+
+def test_dash_renders_the_png_to_standard_output() -> None:
+    pytest.importorskip("matplotlib")
+    result = CliRunner().invoke(main, ["--render", "-"])
+    assert result.exit_code == 0 and result.stdout_bytes[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "success: 1/1 episodes" in result.stderr and "picture:" not in result.stderr
+
+
+@pytest.mark.parametrize("size", ["1e400", "1e-400", "0"])
+def test_a_grid_out_of_range_is_refused(size: str) -> None:
+    code, out, err = _run("--grid", size)
+    assert (code, out) == (2, "") and err.startswith("cdi-world: invalid value for '--grid'")
 
 
 def test_render_without_a_suffix_writes_the_png_it_names(tmp_path: Path) -> None:
