@@ -6,7 +6,6 @@ import signal
 import stat
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pddl
@@ -14,6 +13,7 @@ import pytest
 from click.testing import CliRunner
 
 from cdi_plan.cli.learn_ops import main
+from tests.processes import holds_open, wait_until
 
 BW = (
     '{"state": ["(ontable a)", "(clear a)", "(handempty)"], "next_state": ["(holding a)"],'
@@ -218,7 +218,7 @@ def test_ctrl_c_exits_130_with_one_line_and_keeps_the_old_output(tmp_path: Path)
         text=True,
         env=env,
     )
-    time.sleep(2.5)
+    wait_until(lambda: holds_open(proc, tmp_path, src.name), proc, "it read the transitions")
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and err == "cdi-learn-ops: interrupted\n", err

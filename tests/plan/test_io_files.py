@@ -7,7 +7,6 @@ import signal
 import stat
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -153,6 +152,5 @@ def test_a_killed_writer_leaves_the_old_file_and_no_temporary(tmp_path: Path, si
     assert proc.stdout is not None and proc.stdout.readline() == "writing\n"
     proc.send_signal(sig)  # a plain script dies of SIGTERM at once, as of SIGKILL
     proc.wait(timeout=30)
-    time.sleep(0.05)
     assert target.read_text() == "precious\n"
     assert _hidden(tmp_path) == []  # an unnamed O_TMPFILE file dies with its process

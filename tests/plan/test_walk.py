@@ -8,7 +8,6 @@ import re
 import signal
 import subprocess
 import sys
-import time
 from collections import Counter
 from fractions import Fraction
 from pathlib import Path
@@ -22,6 +21,7 @@ from hypothesis import strategies as st
 from cdi_plan.exceptions import InputError
 from cdi_plan.io.transitions import number_text, transition_to_json
 from tests.plan.pddl_oracle import Oracle, initial_atoms
+from tests.processes import holds_open, wait_until
 
 FIXTURES = Path(__file__).parents[1] / "fixtures"
 DOMAINS = sorted(p.parent for p in (FIXTURES / "domains").glob("*/domain.pddl"))
@@ -388,9 +388,9 @@ def _walk_process(out: Path) -> subprocess.Popen[str]:
     )
 
 
-def _wait_for_the_walk(proc: subprocess.Popen[str], started: float = 3.0) -> None:
-    time.sleep(started)  # unified-planning's import and the first steps
-    assert proc.poll() is None, proc.communicate()
+def _wait_for_the_walk(proc: subprocess.Popen[str], out: Path) -> None:
+    """Wait until the walk writes its output (its temporary file in the output's folder)."""
+    wait_until(lambda: holds_open(proc, out.parent), proc, "the walk wrote its output")
 
 
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT, signal.SIGTERM])
@@ -400,7 +400,7 @@ def test_a_killed_walk_keeps_the_old_output_and_leaves_no_temporary(
     out = tmp_path / "walk.jsonl"
     out.write_text("precious\n")
     proc = _walk_process(out)
-    _wait_for_the_walk(proc)
+    _wait_for_the_walk(proc, out)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     expected = {signal.SIGKILL: -9, signal.SIGINT: 130, signal.SIGTERM: 143}[sig]

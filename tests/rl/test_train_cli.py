@@ -8,7 +8,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 import zipfile
 from pathlib import Path
 
@@ -22,6 +21,7 @@ from cdi_rl.cli import train as train_cli
 from cdi_rl.cli.train import main
 from cdi_rl.configs import config_from_dict, config_to_dict, load_config
 from cdi_rl.learning.train import load_policy, train, write_toml
+from tests.processes import wait_until
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -288,11 +288,12 @@ def _learning(out: Path, tiny: Path) -> subprocess.Popen[str]:
         env={**os.environ, "PYTHONPATH": str(ROOT)},
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # as from a terminal
     )  # fmt: skip
-    deadline = time.monotonic() + 120
-    while not (out / "eval.csv").exists() and proc.poll() is None:  # learning has started
-        assert time.monotonic() < deadline, "the run did not start"
-        time.sleep(0.1)
-    time.sleep(1.0)
+    record = out / "transitions.jsonl"  # written as steps are taken, in 8 KiB blocks
+
+    def stepping() -> bool:
+        return record.is_file() and record.stat().st_size > 0
+
+    wait_until(stepping, proc, "the run took its first steps")
     return proc
 
 
