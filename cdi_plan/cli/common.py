@@ -284,6 +284,8 @@ def check_outputs(outputs: Mapping[str, str | None], inputs: Iterable[str] = ())
                 raise Failure(f"{seen['-']} and {option} cannot both be standard output ('-')")
             seen["-"] = option
             continue
+        if not path:
+            raise Failure(f"{option} '': an empty name is not a file cdi can write")
         target = output_target(path)
         key: tuple[int, int] | str = _identity(str(target)) or str(target)
         if key in seen:

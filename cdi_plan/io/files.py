@@ -49,9 +49,14 @@ _KINDS = (
 def output_target(path: str | os.PathLike[str]) -> Path:
     """Return the file an output to ``path`` writes: ``path`` with symbolic links followed.
 
-    :raises InputError: the target is a folder, FIFO, device or socket, or its folder does not
-        exist or is not a folder.
+    :raises InputError: the name is empty or ends in ``/``; the target is a folder, FIFO,
+        device or socket, or its folder does not exist or is not a folder.
     """
+    name = os.fspath(path)
+    if not name:
+        raise InputError("an empty name is not a file cdi can write")
+    if name.endswith(("/", os.sep)):
+        raise InputError("names a folder (it ends in '/'): cdi writes regular files", name)
     target = Path(os.path.realpath(path))
     try:
         mode = target.stat().st_mode
@@ -65,7 +70,10 @@ def output_target(path: str | os.PathLike[str]) -> Path:
             raise InputError(f"{refusal}, not a regular file: cdi writes regular files", str(path))
     folder = target.parent
     if not folder.is_dir():
-        raise InputError(f"the folder {str(Path(path).parent)!r} does not exist", str(path))
+        where = Path(path).parent
+        if os.path.islink(path):  # a dangling link: the folder missing is that of its target
+            where = Path(os.path.join(where, os.readlink(path))).parent
+        raise InputError(f"the folder {str(where)!r} does not exist", str(path))
     return target
 
 

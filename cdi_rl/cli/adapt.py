@@ -32,6 +32,7 @@ from cdi_rl.cli.options import (
     config_option,
     dependency_failure,
     given,
+    nonempty,
     progress_stream,
     read_config,
     refuse_earlier_run,
@@ -67,7 +68,7 @@ _BUDGET = 100_000
 @click.option("--episode", type=SEED, default=_DEFAULT.task.failure_seed,
               help="The task episode's seed (failure seed).")  # fmt: skip
 @config_option("[task], [sac], [icm], [rewards], [eval], [cdi]")
-@click.option("--out", type=click.Path(file_okay=False), default=None,
+@click.option("--out", type=click.Path(file_okay=False), default=None, callback=nonempty,
               help="Run folder (default: runs/adapt-NOVELTIES).")  # fmt: skip
 @click.option("--overwrite", is_flag=True, help="Replace an earlier run in --out.")
 @click.option(

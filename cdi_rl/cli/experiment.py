@@ -24,7 +24,7 @@ import click
 
 from cdi_plan.cli.common import NO_RESULT, Failure, command, on_interrupt
 from cdi_plan.io.files import write_text_atomic
-from cdi_rl.cli.options import dependency_failure
+from cdi_rl.cli.options import dependency_failure, nonempty
 from cdi_rl.experiments.backends import BACKENDS, run_specs
 from cdi_rl.experiments.cells import reference_method
 from cdi_rl.experiments.grid import Experiment, load_experiment
@@ -52,7 +52,7 @@ _EXIT = (
 
 @command("cdi-experiment", exit_status=_EXIT)
 @click.argument("experiment", type=click.Path(dir_okay=False))
-@click.option("--out", type=click.Path(file_okay=False), default=None,
+@click.option("--out", type=click.Path(file_okay=False), default=None, callback=nonempty,
               help="Output folder (default: runs/NAME).")  # fmt: skip
 @click.option("--backend", type=click.Choice(BACKENDS), default="local",
               help="local processes, or Ray tasks.")  # fmt: skip

@@ -35,6 +35,7 @@ __all__ = [
     "config_option",
     "dependency_failure",
     "given",
+    "nonempty",
     "progress_stream",
     "read_config",
     "refuse_earlier_run",
@@ -58,6 +59,13 @@ def config_option(sections: str) -> Callable[[F], F]:
         default=None,
         help=f"TOML file with {sections} sections; options given here win over it.",
     )
+
+
+def nonempty(ctx: click.Context, param: click.Parameter, value: str | None) -> str | None:
+    """Refuse an empty name (``--out ''``), which would else pass for no option at all."""
+    if value == "":
+        raise click.BadParameter("an empty name is not a folder", ctx, param)
+    return value
 
 
 def given(**values: Any) -> dict[str, Any]:

@@ -27,6 +27,7 @@ from cdi_rl.cli.options import (
     config_option,
     dependency_failure,
     given,
+    nonempty,
     progress_stream,
     read_config,
     refuse_earlier_run,
@@ -55,7 +56,7 @@ _DEFAULT = TrainConfig()
 @click.option("--steps", type=STEPS, default=_DEFAULT.steps, help="Env steps in all.")
 @click.option("--seed", type=SEED, default=_DEFAULT.seed, help="Seed of SAC, the ICM and the env.")
 @config_option("[task], [sac], [icm], [rewards], [eval]")
-@click.option("--out", type=click.Path(file_okay=False), default=None,
+@click.option("--out", type=click.Path(file_okay=False), default=None, callback=nonempty,
               help="Run folder (default: runs/NOVELTY-METHOD-sSEED).")  # fmt: skip
 @click.option("--resume", is_flag=True,
               help="Continue the run in --out (its config.toml) from its checkpoint.")  # fmt: skip

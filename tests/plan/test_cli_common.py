@@ -198,3 +198,8 @@ def test_a_note_says_what_an_interruption_kept(error: BaseException, code: int, 
             raise error
 
     assert _run(action) == (code, "", line + "\n")
+
+
+def test_an_empty_output_name_is_refused_naming_the_option() -> None:
+    with pytest.raises(Failure, match=r"^-o '': an empty name is not a file cdi can write$"):
+        check_outputs({"-o": ""})

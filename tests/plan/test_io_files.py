@@ -69,6 +69,19 @@ def test_refuses_a_fifo_and_a_folder(tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fifo"]
 
 
+def test_names_that_cannot_be_a_file_are_refused(tmp_path: Path) -> None:
+    with pytest.raises(InputError, match=r"^an empty name is not a file cdi can write$"):
+        write_text_atomic("", "x")
+    with pytest.raises(InputError, match=r"out/: names a folder \(it ends in '/'\)"):
+        write_text_atomic(f"{tmp_path}/out/", "x")
+    link = tmp_path / "link"
+    link.symlink_to(tmp_path / "gone" / "t.txt")  # dangling, into a folder that is missing
+    with pytest.raises(InputError) as info:
+        write_text_atomic(link, "x")
+    assert info.value.message == f"the folder {str(tmp_path / 'gone')!r} does not exist"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link"]
+
+
 def test_a_device_is_refused_from_its_mode_alone() -> None:
     # Only the stat of a character device is read: nothing is ever written to one.
     assert files._refusal(os.stat(os.devnull).st_mode) == "is a character device"

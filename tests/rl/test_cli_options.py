@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from click.testing import CliRunner
 
 from cdi_rl.cli.options import progress_stream, read_config
 from cdi_rl.learning import progress
@@ -47,3 +48,16 @@ def test_the_progress_line_fits_the_terminal(monkeypatch: pytest.MonkeyPatch) ->
     plain = io.StringIO()  # not a terminal: the widest line
     StepBar(plain, 1000).draw(500, 85.0, None, "x" * 300)
     assert len(plain.getvalue()) == 1 + progress.WIDTH
+
+
+@pytest.mark.parametrize("name", ["train", "adapt", "experiment"])
+def test_an_empty_out_is_refused_not_taken_for_the_default(tmp_path: Path, name: str) -> None:
+    import importlib
+
+    command = importlib.import_module(f"cdi_rl.cli.{name}").main
+    args = [str(tmp_path / "x.toml")] if name == "experiment" else []
+    res = CliRunner().invoke(command, [*args, "--out", ""])
+    assert res.exit_code == 2 and res.stderr == (
+        f"cdi-{name}: invalid value for '--out': an empty name is not a folder (see cdi-{name} "
+        "--help)\n"
+    )
