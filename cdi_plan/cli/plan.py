@@ -13,7 +13,11 @@ first use.
 
 from __future__ import annotations
 
+import contextlib
+import signal
 import sys
+from collections.abc import Iterator
+from types import FrameType
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
@@ -23,17 +27,45 @@ __all__ = ["main", "run"]
 
 
 def run() -> None:
-    """Run ``cdi-plan`` on ``sys.argv``; exit with its status."""
-    from cdi_plan.planning.early import start_from_argv
+    """Run ``cdi-plan`` on ``sys.argv``; exit with its status.
 
-    early = start_from_argv(sys.argv[1:])
+    Ctrl-C or ``SIGTERM`` while the early JVM runs and the rest is imported stops the JVM and
+    gives the one line and exit status of :mod:`cdi_plan.cli.common` (130, 143), as later.
+    """
+    from cdi_plan.planning.early import EarlyRun, start_from_argv
+
+    early: EarlyRun | None = None
     try:
-        from cdi_plan.cli.plan_command import main as command
-
+        with _terminate_raises():
+            early = start_from_argv(sys.argv[1:])
+            from cdi_plan.cli.plan_command import main as command
+    except (KeyboardInterrupt, _Terminated) as e:
+        if early is not None:
+            early.cancel()
+        stopped = isinstance(e, KeyboardInterrupt)
+        sys.stderr.write(f"cdi-plan: {'interrupted' if stopped else 'terminated'}\n")
+        sys.exit(130 if stopped else 143)
+    try:
         command.main(obj=early)
     finally:
         if early is not None:
             early.cancel()
+
+
+class _Terminated(BaseException):
+    """``SIGTERM`` before the click command takes over."""
+
+
+@contextlib.contextmanager
+def _terminate_raises() -> Iterator[None]:
+    def handler(signum: int, frame: FrameType | None) -> None:
+        raise _Terminated()
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def __getattr__(name: str) -> Any:

@@ -3,8 +3,10 @@ from __future__ import annotations
 import importlib.util
 import json
 import os
+import signal
 import subprocess
 import sys
+import types
 from pathlib import Path
 
 import pytest
@@ -178,3 +180,49 @@ def test_engine_crash_exits_2_with_one_line() -> None:
     code, out, err = run(DOMAIN, problem("open"), "--jvm-option=-Xbogus")
     assert (code, out) == (2, "")
     assert err.startswith("cdi-plan: error: ENHSP ended without a plan") and err.count("\n") == 1
+
+
+class _Early:
+    cancelled = False
+
+    def cancel(self) -> None:
+        self.cancelled = True
+
+
+class _Importing(types.ModuleType):
+    """A ``plan_command`` whose import is cut short by a signal."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__("cdi_plan.cli.plan_command")
+        self.signum = signum
+
+    def __getattr__(self, name: str) -> object:
+        if self.signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        os.kill(os.getpid(), self.signum)  # the handler cdi-plan installed raises at once
+        raise AssertionError("SIGTERM did not stop the import")
+
+
+@pytest.mark.parametrize(
+    ("sig", "code", "line"),
+    [
+        (signal.SIGINT, 130, "cdi-plan: interrupted\n"),
+        (signal.SIGTERM, 143, "cdi-plan: terminated\n"),
+    ],
+)
+def test_a_signal_while_the_early_jvm_starts_is_one_line_and_stops_it(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], sig: int, code: int,
+    line: str,
+) -> None:  # fmt: skip
+    import cdi_plan.planning.early as early_module
+    from cdi_plan.cli import plan as plan_cli
+
+    early = _Early()
+    monkeypatch.setattr(early_module, "start_from_argv", lambda args: early)
+    monkeypatch.setitem(sys.modules, "cdi_plan.cli.plan_command", _Importing(sig))
+    monkeypatch.setattr(sys, "argv", ["cdi-plan", "d.pddl", "p.pddl"])
+    before = signal.getsignal(signal.SIGTERM)
+    with pytest.raises(SystemExit) as info:
+        plan_cli.run()
+    assert (info.value.code, capsys.readouterr().err) == (code, line)
+    assert early.cancelled and signal.getsignal(signal.SIGTERM) is before
