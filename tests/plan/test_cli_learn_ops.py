@@ -13,7 +13,7 @@ import pytest
 from click.testing import CliRunner
 
 from cdi_plan.cli.learn_ops import main
-from tests.processes import holds_open, wait_until
+from tests.processes import DEADLINE, holds_open, wait_until
 
 BW = (
     '{"state": ["(ontable a)", "(clear a)", "(handempty)"], "next_state": ["(holding a)"],'
@@ -220,7 +220,7 @@ def test_ctrl_c_exits_130_with_one_line_and_keeps_the_old_output(tmp_path: Path)
     )
     wait_until(lambda: holds_open(proc, tmp_path, src.name), proc, "it read the transitions")
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    _, err = proc.communicate(timeout=DEADLINE)  # unwinding on a loaded machine
     assert proc.returncode == 130 and err == "cdi-learn-ops: interrupted\n", err
     assert out.read_text() == "old"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["big.jsonl", "d.pddl"]

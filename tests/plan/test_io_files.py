@@ -14,6 +14,7 @@ import pytest
 from cdi_plan.exceptions import InputError
 from cdi_plan.io import files
 from cdi_plan.io.files import atomic_output, output_target, write_text_atomic
+from tests.processes import DEADLINE
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -164,6 +165,6 @@ def test_a_killed_writer_leaves_the_old_file_and_no_temporary(tmp_path: Path, si
     )
     assert proc.stdout is not None and proc.stdout.readline() == "writing\n"
     proc.send_signal(sig)  # a plain script dies of SIGTERM at once, as of SIGKILL
-    proc.wait(timeout=30)
+    proc.wait(timeout=DEADLINE)
     assert target.read_text() == "precious\n"
     assert _hidden(tmp_path) == []  # an unnamed O_TMPFILE file dies with its process

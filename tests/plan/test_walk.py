@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 from cdi_plan.exceptions import InputError
 from cdi_plan.io.transitions import number_text, transition_to_json
 from tests.plan.pddl_oracle import Oracle, initial_atoms
-from tests.processes import holds_open, wait_until
+from tests.processes import DEADLINE, holds_open, wait_until
 
 FIXTURES = Path(__file__).parents[1] / "fixtures"
 DOMAINS = sorted(p.parent for p in (FIXTURES / "domains").glob("*/domain.pddl"))
@@ -402,7 +402,7 @@ def test_a_killed_walk_keeps_the_old_output_and_leaves_no_temporary(
     proc = _walk_process(out)
     _wait_for_the_walk(proc, out)
     proc.send_signal(sig)
-    _, err = proc.communicate(timeout=60)
+    _, err = proc.communicate(timeout=DEADLINE)  # unwinding on a loaded machine
     expected = {signal.SIGKILL: -9, signal.SIGINT: 130, signal.SIGTERM: 143}[sig]
     assert proc.returncode == expected, err
     if sig != signal.SIGKILL:

@@ -21,7 +21,7 @@ from cdi_rl.cli import train as train_cli
 from cdi_rl.cli.train import main
 from cdi_rl.configs import config_from_dict, config_to_dict, load_config
 from cdi_rl.learning.train import load_policy, train, write_toml
-from tests.processes import wait_until
+from tests.processes import DEADLINE, wait_until
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -304,7 +304,7 @@ def test_a_signal_writes_a_checkpoint_that_resumes(
     out = tmp_path / "run"
     proc = _learning(out, tiny)
     proc.send_signal(sig)
-    _, stderr = proc.communicate(timeout=120)
+    _, stderr = proc.communicate(timeout=DEADLINE)
     step = torch.load(out / "checkpoint" / "state.pt", weights_only=False)["step"]
     assert proc.returncode == code and 0 < step < 100000
     assert sorted(p.name for p in out.iterdir()) == [

@@ -11,6 +11,7 @@ import pytest
 from click.testing import CliRunner
 
 from cdi_rl.cli.world import main
+from tests.processes import DEADLINE
 
 
 def _run(*args: str) -> tuple[int, str, str]:
@@ -56,7 +57,7 @@ def test_record_labelled(tmp_path: Path) -> None:
 def test_module_runs_as_a_script() -> None:
     proc = subprocess.run(
         [sys.executable, "-m", "cdi_rl.cli.world", "--novelty", "lightoff", "--oracle"],
-        capture_output=True, text=True, timeout=60, check=False,
+        capture_output=True, text=True, timeout=DEADLINE, check=False,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert "light_on" in proc.stdout
