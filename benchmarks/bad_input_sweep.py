@@ -10,8 +10,8 @@ prints a Markdown table: the case, the command, the exit status, standard error'
 ``ok`` or ``DEFECT``. A case passes when the exit status is the one expected, standard error is
 one line starting ``cdi-NAME:`` (for a failure), that line holds the expected words, and the
 case's own check (an input or an old output left as it was, a link kept, ...) holds. Java is
-hidden from a case by a ``PATH`` without it. ``--quick`` leaves out the cases that train (about
-5 minutes of the 8 on 2 cores). Exit status: 0 no defect, 1 some.
+hidden from a case by a ``PATH`` without it. ``--quick`` leaves out the 7 cases that train or adapt
+(3 of the 5 minutes on 2 busy cores). Exit status: 0 no defect, 1 some.
 """
 
 from __future__ import annotations
@@ -134,6 +134,7 @@ def cases() -> list[Case]:
         Case("O28", "cdi-world --record '-' and --render '-'", "cdi-world --record - --render -", 2, "cannot both be standard output"),
         Case("O29", "cdi-train --out a file", "cdi-train --out junk.txt", 2, "is a file"),
         Case("O30", "cdi-train --out ''", "cdi-train --out ''", 2, "an empty name is not a folder"),
+        Case("O32", "three writers of one output at once: one complete file", "for i in 1 2 3; do cdi-learn-ops bw.jsonl -o c.pddl 2>>c.log & done; wait", 0, check="grep -q '(:action unstack' c.pddl && test \"$(tail -c 2 c.pddl)\" = ')' && test $(wc -l < c.log) = 3"),
         Case("O31", "cdi-experiment --out a cdi-train run", "cdi-experiment ex.toml --out trainrun", 2, "holds a cdi-train or cdi-adapt run", "test ! -e trainrun/results.csv"),
         # ---- malformed transitions (JSONL)
         Case("J01", "a byte-order mark", "cdi-learn-ops bom.jsonl -o b.pddl", 0, check="grep -q unstack b.pddl"),
@@ -229,6 +230,7 @@ def cases() -> list[Case]:
         Case("S04", "SIGKILL during cdi-walk: no temporary left", "cdi-walk d.pddl p.pddl -n 10000000 -o keep.pddl", -9, "", 'test "$(cat keep.pddl)" = old && ! ls -a | grep -q cdi-', signal.SIGKILL, _WRITING),
         Case("S05", "SIGTERM during cdi-world --record", "cdi-world --episodes 500 --record r.jsonl", 143, "cdi-world: terminated", 'test "$(cat r.jsonl)" = old', signal.SIGTERM, _WRITING, prep="echo old > r.jsonl"),
         Case("S06", "SIGINT during cdi-plan (the JVM stopped)", 'cdi-plan "$ROOT/tests/fixtures/domains/depots/domain.pddl" "$ROOT/tests/fixtures/domains/depots/p03.pddl" --planner enhsp-opt', 130, "cdi-plan: interrupted", "", signal.SIGINT, "pgrep -x java -P $PID"),
+        Case("S14", "SIGINT while cdi-eval solves (the planner stopped)", 'cdi-eval "$ROOT/tests/fixtures/domains/depots/domain.pddl" "$ROOT/tests/fixtures/domains/depots/domain.pddl" --problems "$ROOT/tests/fixtures/domains/depots/p03.pddl" --planner enhsp', 130, "cdi-eval: interrupted", "", signal.SIGINT, "pgrep -x java -P $PID"),
         Case("S07", "SIGINT during cdi-train: a checkpoint, the way on", "cdi-train --steps 20000 --out s7 --no-tensorboard", 130, "interrupted: checkpoint at step", "test -f s7/checkpoint/state.pt", signal.SIGINT, "test -s s7/transitions.jsonl", heavy=True),
         Case("S08", "cdi-train --resume of it", "cdi-train --steps 700 --out s7 --resume --no-tensorboard", 0, "", "test -f s7/summary.json", heavy=True),
         Case("S09", "SIGTERM during cdi-train: a checkpoint, the way on", "cdi-train --steps 20000 --out s9 --no-tensorboard", 143, "terminated: checkpoint at step", "test -f s9/checkpoint/state.pt", signal.SIGTERM, "test -s s9/transitions.jsonl", heavy=True),
