@@ -11,6 +11,7 @@ import pytest
 from click.testing import CliRunner
 
 from cdi_rl.cli.world import main
+from tests.processes import DEADLINE
 
 
 def _run(*args: str) -> tuple[int, str, str]:
@@ -56,7 +57,7 @@ def test_record_labelled(tmp_path: Path) -> None:
 def test_module_runs_as_a_script() -> None:
     proc = subprocess.run(
         [sys.executable, "-m", "cdi_rl.cli.world", "--novelty", "lightoff", "--oracle"],
-        capture_output=True, text=True, timeout=60, check=False,
+        capture_output=True, text=True, timeout=DEADLINE, check=False,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert "light_on" in proc.stdout
@@ -123,8 +124,30 @@ def test_outputs_that_cannot_be_written_are_refused_before_running(
     for target, why in [(tmp_path / "no" / "x", "the folder"), (tmp_path, "is a folder")]:
         code, out, err = _run(option, str(target))
         assert (code, out) == (2, "") and err.startswith(f"cdi-world: {target}") and why in err
-    code, _, err = _run(option, "-")
-    assert code == 2 and "name files" in err
+
+
+def test_dash_records_to_standard_output_and_moves_the_trace_to_standard_error() -> None:
+    from cdi_plan.io.transitions import iter_records
+
+    code, out, err = _run("--novelty", "locked", "--oracle", "--record", "-", "--labelled")
+    assert code == 0 and "success: 1/1 episodes" in err and "success" not in out.split("{")[0]
+    records = list(iter_records(out.splitlines(), "<stdout>"))
+    assert [str(r.transition.action) for r in records][-1] == "(drop gripper can drop_bin)"
+    code, _, err = _run("--record", "-", "--render", "-")
+    assert code == 2 and "cannot both be standard output" in err
+
+
+def test_dash_renders_the_png_to_standard_output() -> None:
+    pytest.importorskip("matplotlib")
+    result = CliRunner().invoke(main, ["--render", "-"])
+    assert result.exit_code == 0 and result.stdout_bytes[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "success: 1/1 episodes" in result.stderr and "picture:" not in result.stderr
+
+
+@pytest.mark.parametrize("size", ["1e400", "1e-400", "0"])
+def test_a_grid_out_of_range_is_refused(size: str) -> None:
+    code, out, err = _run("--grid", size)
+    assert (code, out) == (2, "") and err.startswith("cdi-world: invalid value for '--grid'")
 
 
 def test_render_without_a_suffix_writes_the_png_it_names(tmp_path: Path) -> None:
