@@ -7,7 +7,6 @@ import signal
 import stat
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -15,6 +14,7 @@ import pytest
 from cdi_plan.exceptions import InputError
 from cdi_plan.io import files
 from cdi_plan.io.files import atomic_output, output_target, write_text_atomic
+from tests.processes import DEADLINE
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -68,6 +68,19 @@ def test_refuses_a_fifo_and_a_folder(tmp_path: Path) -> None:
     with pytest.raises(InputError, match=r"the folder '\S+nodir' does not exist"):
         write_text_atomic(tmp_path / "nodir" / "x", "x")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fifo"]
+
+
+def test_names_that_cannot_be_a_file_are_refused(tmp_path: Path) -> None:
+    with pytest.raises(InputError, match=r"^an empty name is not a file cdi can write$"):
+        write_text_atomic("", "x")
+    with pytest.raises(InputError, match=r"out/: names a folder \(it ends in '/'\)"):
+        write_text_atomic(f"{tmp_path}/out/", "x")
+    link = tmp_path / "link"
+    link.symlink_to(tmp_path / "gone" / "t.txt")  # dangling, into a folder that is missing
+    with pytest.raises(InputError) as info:
+        write_text_atomic(link, "x")
+    assert info.value.message == f"the folder {str(tmp_path / 'gone')!r} does not exist"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link"]
 
 
 def test_a_device_is_refused_from_its_mode_alone() -> None:
@@ -152,7 +165,6 @@ def test_a_killed_writer_leaves_the_old_file_and_no_temporary(tmp_path: Path, si
     )
     assert proc.stdout is not None and proc.stdout.readline() == "writing\n"
     proc.send_signal(sig)  # a plain script dies of SIGTERM at once, as of SIGKILL
-    proc.wait(timeout=30)
-    time.sleep(0.05)
+    proc.wait(timeout=DEADLINE)
     assert target.read_text() == "precious\n"
     assert _hidden(tmp_path) == []  # an unnamed O_TMPFILE file dies with its process

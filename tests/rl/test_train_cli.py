@@ -8,7 +8,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 import zipfile
 from pathlib import Path
 
@@ -22,6 +21,7 @@ from cdi_rl.cli import train as train_cli
 from cdi_rl.cli.train import main
 from cdi_rl.configs import config_from_dict, config_to_dict, load_config
 from cdi_rl.learning.train import load_policy, train, write_toml
+from tests.processes import DEADLINE, wait_until
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -288,11 +288,12 @@ def _learning(out: Path, tiny: Path) -> subprocess.Popen[str]:
         env={**os.environ, "PYTHONPATH": str(ROOT)},
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # as from a terminal
     )  # fmt: skip
-    deadline = time.monotonic() + 120
-    while not (out / "eval.csv").exists() and proc.poll() is None:  # learning has started
-        assert time.monotonic() < deadline, "the run did not start"
-        time.sleep(0.1)
-    time.sleep(1.0)
+    record = out / "transitions.jsonl"  # written as steps are taken, in 8 KiB blocks
+
+    def stepping() -> bool:
+        return record.is_file() and record.stat().st_size > 0
+
+    wait_until(stepping, proc, "the run took its first steps")
     return proc
 
 
@@ -303,19 +304,19 @@ def test_a_signal_writes_a_checkpoint_that_resumes(
     out = tmp_path / "run"
     proc = _learning(out, tiny)
     proc.send_signal(sig)
-    _, stderr = proc.communicate(timeout=120)
+    _, stderr = proc.communicate(timeout=DEADLINE)
     step = torch.load(out / "checkpoint" / "state.pt", weights_only=False)["step"]
     assert proc.returncode == code and 0 < step < 100000
     assert sorted(p.name for p in out.iterdir()) == [
         "checkpoint", "config.toml", "eval.csv", "task.json", "transitions.jsonl"
     ]  # fmt: skip
-    if sig == signal.SIGTERM:
-        assert stderr == "cdi-train: terminated\n"
-        return
+    how = "interrupted" if sig == signal.SIGINT else "terminated"
     assert stderr == (
-        f"cdi-train: interrupted: checkpoint at step {step} written; go on with: cdi-train "
-        f"--resume --out {out}\n"
+        f"cdi-train: {how}: checkpoint at step {step} in {out / 'checkpoint'}; go on with: "
+        f"cdi-train --resume --out {out}\n"
     )
+    if sig == signal.SIGTERM:
+        return
     code, stdout, stderr = run_cli("--resume", "--out", str(out), "--steps", str(step + 30))
     assert code == 0, stderr
     assert f"sac on locked: {step + 30} steps (resumed from step {step})" in stdout
@@ -328,3 +329,13 @@ def test_a_missing_dependency_is_one_line_exit_2(
     code, _, stderr = run_cli("--out", str(tmp_path / "run"))
     assert code == 2 and stderr.startswith("cdi-train: import of cdi_rl.learning.train halted")
     assert stderr.count("\n") == 1
+
+
+def test_an_interruption_says_how_to_go_on(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    assert train_cli._how_to_go_on(run) == "the run had not started"
+    run.mkdir()
+    (run / "config.toml").write_text("")
+    assert train_cli._how_to_go_on(run) == (
+        f"no checkpoint yet: cdi-train --resume --out {run} starts the run again"
+    )
