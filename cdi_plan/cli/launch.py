@@ -8,11 +8,12 @@ message and exit status 130. Nothing has been read or written by then.
 
 from __future__ import annotations
 
+import importlib
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-__all__ = ["evaluate", "learn_ops", "plan", "starting", "walk"]
+__all__ = ["evaluate", "launch", "learn_ops", "plan", "starting", "walk"]
 
 INTERRUPTED = 130
 """Exit status after Ctrl-C (128 + SIGINT), as every command."""
@@ -28,29 +29,28 @@ def starting(name: str) -> Iterator[None]:
         raise SystemExit(INTERRUPTED) from None
 
 
+def launch(name: str, module: str, entry: str = "main") -> None:
+    """Import ``module`` (a Ctrl-C meanwhile is :func:`starting`'s) and run its ``entry``."""
+    with starting(name):
+        command = getattr(importlib.import_module(module), entry)
+    command()
+
+
 def learn_ops() -> None:
     """``cdi-learn-ops``."""
-    with starting("cdi-learn-ops"):
-        from cdi_plan.cli.learn_ops import main
-    main()
+    launch("cdi-learn-ops", "cdi_plan.cli.learn_ops")
 
 
 def walk() -> None:
     """``cdi-walk``."""
-    with starting("cdi-walk"):
-        from cdi_plan.cli.walk import main
-    main()
+    launch("cdi-walk", "cdi_plan.cli.walk")
 
 
 def evaluate() -> None:
     """``cdi-eval``."""
-    with starting("cdi-eval"):
-        from cdi_plan.cli.evaluate import main
-    main()
+    launch("cdi-eval", "cdi_plan.cli.evaluate")
 
 
 def plan() -> None:
     """``cdi-plan``."""
-    with starting("cdi-plan"):
-        from cdi_plan.cli.plan import run
-    run()
+    launch("cdi-plan", "cdi_plan.cli.plan", "run")

@@ -6,41 +6,31 @@ gives the commands' one-line message and exit status 130, not the interpreter's 
 
 from __future__ import annotations
 
-from cdi_plan.cli.launch import starting
+from cdi_plan.cli.launch import launch
 
 __all__ = ["adapt", "experiment", "rm", "train", "world"]
 
 
 def world() -> None:
     """``cdi-world``."""
-    with starting("cdi-world"):
-        from cdi_rl.cli.world import main
-    main()
+    launch("cdi-world", "cdi_rl.cli.world")
 
 
 def rm() -> None:
     """``cdi-rm``."""
-    with starting("cdi-rm"):
-        from cdi_rl.cli.rm import main
-    main()
+    launch("cdi-rm", "cdi_rl.cli.rm")
 
 
 def train() -> None:
     """``cdi-train``."""
-    with starting("cdi-train"):
-        from cdi_rl.cli.train import main
-    main()
+    launch("cdi-train", "cdi_rl.cli.train")
 
 
 def adapt() -> None:
     """``cdi-adapt``."""
-    with starting("cdi-adapt"):
-        from cdi_rl.cli.adapt import main
-    main()
+    launch("cdi-adapt", "cdi_rl.cli.adapt")
 
 
 def experiment() -> None:
     """``cdi-experiment``."""
-    with starting("cdi-experiment"):
-        from cdi_rl.cli.experiment import main
-    main()
+    launch("cdi-experiment", "cdi_rl.cli.experiment")
