@@ -287,6 +287,11 @@ class CDIConfig:
     delegate_repairs: bool = True
     """Once a repair is confirmed, learn only to reach its preconditions: ``o_f``'s executor
     runs the rest (``o_discovery`` prepares the repaired operator, both join the domain)."""
+    delegate_needs: Literal["all", "seen"] = "all"
+    """What of the rest of the plan's needs the delegated ``β`` keeps beside the repair's
+    preconditions: ``all`` (``cdi_plan.regress.before``), or ``seen``, those that held where
+    the repair was confirmed (a need that cannot hold with the repair's preconditions, an open
+    hand while holding the key, is left to the re-plan after the discovered operator)."""
     test_repairs: bool = True
     """Run the failed operator's executor where a repair's literal first holds (a snapshot,
     replayed on a copy of the world at the episode's end): confirmed or refuted."""

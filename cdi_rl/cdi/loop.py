@@ -95,6 +95,8 @@ class Loop:
         self.plan = self._machine(())
         self.log: list[str] = []
         self.recorded: list[Transition] = []
+        self.worked: list[frozenset[Atom]] = []
+        """The facts where a repair test saw ``o_f``'s executor work."""
         self.attempts: dict[Atom, int] = {}
         self.ever_planned = False
         self.poke_steps = 0
@@ -188,6 +190,7 @@ class Loop:
         scripted = self.config.steps // 2 - self.poke_steps - self.tests.total
         tested = self.tests.run(min(left, scripted))  # scripted steps: half the budget at most
         self.imaginary.observe_all(t for t in tested if t.success)
+        self.worked.extend(t.state.facts for t in tested if t.success)
         self.recorded.extend(tested)
         self.log.extend(f"episode {self.episodes}: {line}" for line in self.tests.log)
         self.tests.log.clear()
@@ -250,6 +253,8 @@ class Loop:
         goal = before(
             self.ipt.goal, pre, neg, frozenset(self.repair.add), frozenset(self.repair.delete)
         )
+        if self.config.cdi.delegate_needs == "seen" and self.worked:
+            goal = seen_needs(goal, pre, neg, self.worked)
         self.ipt = replace(self.ipt, goal=goal)
         self.log.append(
             f"episode {self.episodes}: {name} confirmed: learning to reach its preconditions "
@@ -331,3 +336,16 @@ class Loop:
                     episode=f"composed{self.episodes}",
                 )
         return None
+
+
+def seen_needs(
+    goal: Goal, pre: frozenset[Atom], neg: frozenset[Atom], worked: Sequence[frozenset[Atom]]
+) -> Goal:
+    """Return ``goal`` (a delegated ``β``) less the needs never seen where the repair worked.
+
+    The repair's own preconditions (``pre``, ``neg`` false) stay; any other literal stays only
+    if it held in one of ``worked``, the states where the repaired grounding was seen to work.
+    """
+    positive = {a for a in goal.positive if a in pre or any(a in w for w in worked)}
+    negative = {a for a in goal.negative if a in neg or any(a not in w for w in worked)}
+    return Goal(frozenset(positive), frozenset(negative))
