@@ -35,6 +35,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from cdi_plan.exceptions import InputError
 from cdi_rl.configs import TrainConfig, config_to_dict
 from cdi_rl.learning.callbacks import evaluate
+from cdi_rl.learning.episodes import ResetInto
 from cdi_rl.learning.eval_log import Row, append_row, read_rows, start_log
 
 if TYPE_CHECKING:
@@ -139,7 +140,6 @@ def train_bridge(config: TrainConfig, out: str | Path) -> list[Row]:
     from cdi_rl.cdi.hybrid import HybridAgent
     from cdi_rl.envs.registry import load_world
     from cdi_rl.learning.agent import sac_kwargs
-    from cdi_rl.learning.episodes import ResetInto
     from cdi_rl.learning.train import write_toml
 
     out = Path(out)
@@ -159,7 +159,7 @@ def train_bridge(config: TrainConfig, out: str | Path) -> list[Row]:
 
     def make(
         starts: Sequence[object], order: Literal["random", "cycle"]
-    ) -> tuple[PlannerCall, Any]:
+    ) -> tuple[PlannerCall, ResetInto]:
         call = PlannerCall(world.make_env().unwrapped, finish, reward)
         env = TimeLimit(call, max_episode_steps=config.task.horizon)
         return call, ResetInto(env, starts, order=order, seed=config.seed)

@@ -36,7 +36,7 @@ from cdi_plan.problem import Goal
 from cdi_plan.regress import regress
 from cdi_rl.configs import POOL_TRIES, RewardsConfig, TaskConfig, TrainConfig
 from cdi_rl.envs import Detector, TransitionRecorder, make_world, oracle_plan, run_plan
-from cdi_rl.envs.executors import Executor, SnapshotEnv
+from cdi_rl.envs.executors import ExecutionResult, Executor, SnapshotEnv
 from cdi_rl.envs.perception import Perceive, percept
 from cdi_rl.envs.pickplace.operators import BASE_OPERATORS, OBJECT_TYPES, TASK_GOAL
 from cdi_rl.envs.pickplace.oracles import base_plan
@@ -171,7 +171,7 @@ def _failure_states(
     plan: list[Executor],
     index: int,
     det: Detector,
-    failed: Any,
+    failed: ExecutionResult,
 ) -> tuple[list[FailureState], list[FailureState]]:
     """Return the pool and the held-out failure states ``[task]`` asks for (Sample_state)."""
     out: list[list[FailureState]] = []
@@ -195,7 +195,7 @@ def _whole_task(
     env: gym.Env[Any, Any],
     plan: list[Executor],
     det: Detector,
-    failed: Any,
+    failed: ExecutionResult,
     pool: list[FailureState],
     held_out: list[FailureState],
 ) -> AdaptationTask:
