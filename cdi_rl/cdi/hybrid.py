@@ -32,11 +32,11 @@ from cdi_rl.cdi.knowledge import Knowledge
 from cdi_rl.cdi.planner import default_planner
 from cdi_rl.cdi.run_files import RunFiles
 from cdi_rl.cdi.values import Discovery, LearnedPolicy, StretchIPT
-from cdi_rl.configs import POOL_TRIES, TrainConfig
+from cdi_rl.configs import TrainConfig
 from cdi_rl.envs.executors import ExecutionResult, Executor, execute, run_plan
 from cdi_rl.envs.perception import Perceive
 from cdi_rl.envs.world import World
-from cdi_rl.learning.failures import FailurePool, sample_failures
+from cdi_rl.learning.failures import FailurePool, sample_pool
 
 __all__ = ["Failure", "HybridAgent", "HybridResult", "StepRecord"]
 
@@ -314,21 +314,13 @@ class HybridAgent:
             return None
         steps = [self.executor(a) for a in plan]
         env = self.world.make_env()
-        found = {}
-        skipped = 0
-        for name, first, count in (("train", c.pool_seed, c.pool), ("held_out", c.held_out_seed,
-                                                                     c.held_out)):  # fmt: skip
-            seeds = range(first, first + POOL_TRIES * count)
-            found[name], missed = sample_failures(
-                env, steps, i, self.detector, seeds, count,
-                facts=result.start.facts, status=result.status,
-            )  # fmt: skip
-            skipped += missed
+        pool = sample_pool(
+            env, steps, i, self.detector, c, facts=result.start.facts, status=result.status
+        )
         env.close()
-        pool = FailurePool(tuple(found["train"]), tuple(found["held_out"]), skipped)
         self.log.append(
             f"{plan[i]}: {len(pool.train)} training and {len(pool.held_out)} held-out failure "
-            f"states ({skipped} episodes skipped)"
+            f"states ({pool.skipped} episodes skipped)"
         )
         return pool
 

@@ -126,14 +126,13 @@ def train_her(config: TrainConfig, out: str | Path) -> list[dict[str, float]]:
     from cdi_rl.learning.agent import sac_kwargs
     from cdi_rl.learning.callbacks import EvalCallback
     from cdi_rl.learning.eval_log import read_rows
-    from cdi_rl.learning.task import eval_episodes
     from cdi_rl.learning.train import write_toml
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     if config.sac.torch_threads:
         torch.set_num_threads(config.sac.torch_threads)
-    rm, env, eval_env = _goal_envs(config, out / "transitions.jsonl")
+    rm, env, eval_env, episodes = _goal_envs(config, out / "transitions.jsonl")
     write_toml(config_to_dict(config), out / "config.toml")
     kwargs = sac_kwargs(config)
     kwargs["learning_starts"] = max(config.sac.learning_starts, config.task.horizon)
@@ -142,9 +141,7 @@ def train_her(config: TrainConfig, out: str | Path) -> list[dict[str, float]]:
         "MultiInputPolicy", env, replay_buffer_class=HerReplayBuffer,
         replay_buffer_kwargs=her, **kwargs,
     )  # fmt: skip
-    evaluator = EvalCallback(
-        eval_env, rm, out / "eval.csv", config.eval.every, eval_episodes(config)
-    )
+    evaluator = EvalCallback(eval_env, rm, out / "eval.csv", config.eval.every, episodes)
     try:
         model.learn(config.steps, callback=[evaluator])
     finally:
@@ -157,8 +154,11 @@ def train_her(config: TrainConfig, out: str | Path) -> list[dict[str, float]]:
     return read_rows(out / "eval.csv")
 
 
-def _goal_envs(config: TrainConfig, record: Path) -> tuple[Any, GoalTaskEnv, GoalTaskEnv]:
-    """Return the goal machine, the training env (recording when asked) and the eval env."""
+def _goal_envs(config: TrainConfig, record: Path) -> tuple[Any, GoalTaskEnv, GoalTaskEnv, int]:
+    """Return the goal machine, the training and eval envs, and the evaluation's episodes.
+
+    The training env records when asked; an evaluation runs once from each held-out state.
+    """
     from cdi_rl.learning.agent import feature_dim
     from cdi_rl.learning.task import make_task, make_task_env, task_machine
 
@@ -175,4 +175,4 @@ def _goal_envs(config: TrainConfig, record: Path) -> tuple[Any, GoalTaskEnv, Goa
             task, rm, terminate_on_dead=dead, record=sink, split=split, seed=config.seed
         )
         envs.append(GoalTaskEnv(inner, task.goal, feature_dim(inner, rm.n_states), reward))
-    return rm, envs[0], envs[1]
+    return rm, envs[0], envs[1], task.eval_episodes(config.eval.episodes)

@@ -21,10 +21,10 @@ import gymnasium as gym
 import numpy as np
 
 from cdi_plan.model import Atom, State
-from cdi_rl.configs import POOL_TRIES
+from cdi_rl.configs import POOL_TRIES, TaskConfig
 from cdi_rl.envs.executors import Executor, SymbolicDetector, execute
 
-__all__ = ["FailurePool", "FailureState", "sample_failures"]
+__all__ = ["FailurePool", "FailureState", "sample_failures", "sample_pool"]
 
 TRIES = POOL_TRIES
 """Seeds tried per state wanted (a novelty may let some episodes through, or fail elsewhere)."""
@@ -104,6 +104,34 @@ def sample_failures(
             continue
         kept.append(FailureState(seed, start, snapshot, at))
     return kept, skipped
+
+
+def sample_pool(
+    env: gym.Env[np.ndarray, np.ndarray],
+    plan: Sequence[Executor],
+    failed: int,
+    detector: SymbolicDetector,
+    config: TaskConfig,
+    *,
+    facts: frozenset[Atom],
+    status: str,
+) -> FailurePool:
+    """Return the pool and held-out failure states ``[task]`` asks for (Sample_state).
+
+    Runs :func:`sample_failures` on the pool's seed range (``pool_seed``, ``pool``) and on the
+    held-out one (``held_out_seed``, ``held_out``), keeping failures like the agent's
+    (``facts``, ``status``).
+    """
+    found: list[list[FailureState]] = []
+    skipped = 0
+    for first, count in ((config.pool_seed, config.pool), (config.held_out_seed, config.held_out)):
+        seeds = range(first, first + TRIES * count)
+        kept, missed = sample_failures(
+            env, plan, failed, detector, seeds, count, facts=facts, status=status
+        )
+        found.append(kept)
+        skipped += missed
+    return FailurePool(tuple(found[0]), tuple(found[1]), skipped)
 
 
 def _failure(

@@ -34,7 +34,7 @@ from cdi_plan.io.pddl_read import read_domain
 from cdi_plan.model import State
 from cdi_plan.problem import Goal
 from cdi_plan.regress import regress
-from cdi_rl.configs import POOL_TRIES, RewardsConfig, TaskConfig, TrainConfig
+from cdi_rl.configs import RewardsConfig, TaskConfig
 from cdi_rl.envs import Detector, TransitionRecorder, make_world, oracle_plan, run_plan
 from cdi_rl.envs.executors import ExecutionResult, Executor, SnapshotEnv
 from cdi_rl.envs.perception import Perceive, percept
@@ -43,14 +43,13 @@ from cdi_rl.envs.pickplace.oracles import base_plan
 from cdi_rl.envs.pickplace.world import DOMAIN_FILE, PickPlaceWorld
 from cdi_rl.envs.registry import load_world
 from cdi_rl.learning.episodes import EnvTermination, ResetInto, TaskSuccess
-from cdi_rl.learning.failures import FailureState, sample_failures
+from cdi_rl.learning.failures import FailureState, sample_pool
 from cdi_rl.learning.rewards import DenseWaypoints
 from cdi_rl.rm.machine import RewardConfig, RewardMachine
 from cdi_rl.rm.wrapper import RewardMachineWrapper
 
 __all__ = [
     "AdaptationTask",
-    "eval_episodes",
     "make_task",
     "make_task_env",
     "task_machine",
@@ -96,6 +95,10 @@ class AdaptationTask:
     origin: np.ndarray
     train_starts: tuple[object, ...] = field(default=(), repr=False)
     eval_starts: tuple[object, ...] = field(default=(), repr=False)
+
+    def eval_episodes(self, episodes: int) -> int:
+        """Return the episodes of one evaluation: one per held-out state, else ``episodes``."""
+        return len(self.eval_starts) or episodes
 
     def starts(self, split: Literal["train", "eval"]) -> list[object]:
         """Return the snapshots the episodes of ``split`` start in."""
@@ -174,20 +177,17 @@ def _failure_states(
     failed: ExecutionResult,
 ) -> tuple[list[FailureState], list[FailureState]]:
     """Return the pool and the held-out failure states ``[task]`` asks for (Sample_state)."""
-    out: list[list[FailureState]] = []
-    for first, count in ((config.pool_seed, config.pool), (config.held_out_seed, config.held_out)):
-        seeds = range(first, first + POOL_TRIES * count)
-        kept, _ = sample_failures(
-            env.unwrapped, plan, index, det, seeds, count,
-            facts=failed.start.facts, status=failed.status,
-        )  # fmt: skip
+    pool = sample_pool(
+        env.unwrapped, plan, index, det, config, facts=failed.start.facts, status=failed.status
+    )
+    for name, count, kept in (("pool", config.pool, pool.train),
+                              ("held_out", config.held_out, pool.held_out)):  # fmt: skip
         if count and not kept:
             raise InputError(
-                f"no episode of seeds {seeds.start}-{seeds.stop - 1} fails as the agent's did "
-                f"({failed.name}, {failed.status}): lower task.pool/task.held_out or move the seeds"
+                f"no episode fails as the agent's did ({failed.name}, {failed.status}) for "
+                f"task.{name}: lower it or move its seeds"
             )
-        out.append(kept)
-    return out[0], out[1]
+    return list(pool.train), list(pool.held_out)
 
 
 def _whole_task(
@@ -286,11 +286,6 @@ def _waypoints(
     if len(points) < len(steps):
         raise InputError("the oracle does not reach every step of the imagined plan")
     return np.vstack(points)
-
-
-def eval_episodes(config: TrainConfig) -> int:
-    """Return the episodes of one evaluation: one per held-out state, else ``[eval] episodes``."""
-    return config.task.held_out or config.eval.episodes
 
 
 def task_machine(task: AdaptationTask, config: RewardsConfig) -> RewardMachine:

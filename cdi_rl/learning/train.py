@@ -59,7 +59,6 @@ from cdi_rl.learning.run_folder import (
 from cdi_rl.learning.stopping import StopCallback, stop_on_signals
 from cdi_rl.learning.task import (
     AdaptationTask,
-    eval_episodes,
     make_task,
     make_task_env,
     task_machine,
@@ -165,7 +164,10 @@ def train(
         agent = _load_agent(config, env, rm, waypoints, ckpt, state)
         truncate_rows(out / "eval.csv", int(state["step"]))
     try:
-        result = _learn(config, agent, eval_env, rm, out, record, state, progress, tensorboard)
+        episodes = task.eval_episodes(config.eval.episodes)
+        result = _learn(
+            config, agent, (eval_env, episodes), rm, out, record, state, progress, tensorboard
+        )
     finally:
         env.close()
         if record is not None:
@@ -176,7 +178,7 @@ def train(
 def _learn(
     config: TrainConfig,
     agent: Agent,
-    eval_env: Any,
+    evaluation: tuple[Any, int],
     rm: RewardMachine,
     out: Path,
     record: IO[str] | None,
@@ -184,10 +186,11 @@ def _learn(
     progress: IO[str] | None,
     tensorboard: bool,
 ) -> TrainResult:
+    eval_env, episodes = evaluation  # the env and its episodes: one per held-out state
     writer = tensorboard_writer(out / "tb") if tensorboard else None
     bar = ProgressCallback(config.steps, progress) if progress is not None else None
     evaluator = EvalCallback(
-        eval_env, rm, out / "eval.csv", config.eval.every, eval_episodes(config), writer,
+        eval_env, rm, out / "eval.csv", config.eval.every, episodes, writer,
         bar.set_success if bar is not None else None,
     )  # fmt: skip
     start = 0 if state is None else int(state["step"])

@@ -79,6 +79,8 @@ def test_the_operator_task_trains_and_is_evaluated_in_failure_states() -> None:
     assert task.starts("train") == list(task.train_starts)
     no_pool = make_task(config_from_dict({}, method="rapidlearn", novelty="locked").task)
     assert no_pool.starts("eval") == no_pool.starts("train") == [no_pool.snapshot]
+    # one evaluation episode per held-out state kept, else [eval] episodes
+    assert task.eval_episodes(5) == len(task.eval_starts) == 2 and no_pool.eval_episodes(5) == 5
 
 
 def test_the_ltlgo_machine_is_the_known_plan_without_invariants() -> None:
