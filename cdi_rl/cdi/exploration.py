@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 
 import numpy as np
-from stable_baselines3 import SAC
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from cdi_rl.cdi.environment import IPTEnv
 from cdi_rl.cdi.loop import Loop
@@ -24,7 +24,7 @@ __all__ = ["run_pokes"]
 
 def run_pokes(
     env: IPTEnv,
-    model: SAC,
+    model: OffPolicyAlgorithm,
     loop: Loop,
     pokes: Callable[[np.ndarray], Sequence[Poke]],
     *,

@@ -7,7 +7,7 @@ writes a folder the next run of the same world plans with, so that it succeeds w
 
     domain.pddl                known + discovered operators
     repairs.json               repaired grounding -> the operator whose executor runs it
-    executors/<op>/            policy.zip (SB3 SAC), machine.json, executor.json (I, β, budget)
+    executors/<op>/            policy.zip (SAC), machine.json, executor.json (I, β, budget, backend)
 """
 
 from __future__ import annotations
@@ -94,6 +94,8 @@ class Knowledge:
         if self.repairs:
             text = json.dumps(self.repairs, indent=1, sort_keys=True) + "\n"
             (folder / "repairs.json").write_text(text, "utf-8")
+        from cdi_rl.learning.backends import backend_of
+
         for name, ex in self.learned.items():
             policy = ex.policy
             if not isinstance(policy, LearnedPolicy):
@@ -108,6 +110,7 @@ class Knowledge:
                 "termination": goal_to_json(ex.termination),
                 "budget": ex.budget,
                 "slots": policy.slots,
+                "backend": backend_of(policy.model),
             }
             (sub / "executor.json").write_text(json.dumps(meta, indent=1) + "\n", "utf-8")
 
@@ -120,7 +123,7 @@ class Knowledge:
         """
         if not (folder / "domain.pddl").exists():
             raise InputError(f"{folder}: no domain.pddl (not a knowledge folder)")
-        from stable_baselines3 import SAC
+        from cdi_rl.learning.backends import load_sac
 
         knowledge = cls(read_domain(folder / "domain.pddl"))
         if (folder / "repairs.json").exists():
@@ -129,7 +132,8 @@ class Knowledge:
         for sub in sorted(executors.glob("*")) if executors.exists() else []:
             meta = json.loads((sub / "executor.json").read_text("utf-8"))
             machine = read_json(sub / "machine.json")
-            model = SAC.load(sub / "policy.zip", device="cpu")
+            backend = str(meta.get("backend", "sb3"))  # folders before [sac] backend: SB3
+            model = load_sac(sub / "policy.zip", backend, device="cpu")
             policy = LearnedPolicy(model, machine, int(meta["slots"]), detector)
             knowledge.learned[meta["name"]] = Executor(
                 meta["name"],

@@ -1,6 +1,6 @@
 """The values CDI passes around: the Stretch-IPT, an imagined plan, the learned policy, the outcome.
 
-Needs numpy only at import; :class:`LearnedPolicy` holds an SB3 model.
+Needs numpy only at import; :class:`LearnedPolicy` holds a SAC model (SB3's or SBX's).
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from cdi_rl.learning.rewards import DenseWaypoints
 from cdi_rl.rm.machine import RewardMachine
 
 if TYPE_CHECKING:
-    from stable_baselines3 import SAC
+    from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 __all__ = ["Discovery", "ImaginedPlan", "LearnedPolicy", "StretchIPT"]
 
@@ -79,7 +79,11 @@ class LearnedPolicy:
     """
 
     def __init__(
-        self, model: SAC, machine: RewardMachine, slots: int, detector: SymbolicDetector
+        self,
+        model: OffPolicyAlgorithm,
+        machine: RewardMachine,
+        slots: int,
+        detector: SymbolicDetector,
     ) -> None:
         self.model, self.machine, self.slots, self.detector = model, machine, slots, detector
         self._state = machine.initial

@@ -1,7 +1,8 @@
-"""The agent factory: SB3's SAC, unchanged, with the sample-time reward buffer.
+"""The agent factory: SAC (SB3's or SBX's, unchanged) with the sample-time reward buffer.
 
 :func:`make_agent` builds a :class:`Curiosity` (when the method uses one), the
-:class:`~cdi_rl.learning.rewards.SampleRewards` of the machine, and a SAC whose replay buffer is
+:class:`~cdi_rl.learning.rewards.SampleRewards` of the machine, and a SAC (``[sac] backend``,
+:mod:`cdi_rl.learning.backends`) whose replay buffer is
 :class:`~cdi_rl.learning.buffer.MachineReplayBuffer`. Defaults (``SACConfig``) and why they suit the
 tabletop tasks are in ``docs/learning-stack.md``. Needs torch and stable-baselines3.
 """
@@ -14,12 +15,13 @@ from typing import Any
 import gymnasium as gym
 
 try:
-    from stable_baselines3 import SAC
+    from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
     from stable_baselines3.common.utils import set_random_seed
 except ImportError as e:  # pragma: no cover - exercised only without the extra
     raise ImportError("cdi_rl.learning.agent needs stable-baselines3: pip install 'cdi[rl]'") from e
 
 from cdi_rl.configs import TrainConfig
+from cdi_rl.learning.backends import sac_class
 from cdi_rl.learning.buffer import MachineReplayBuffer
 from cdi_rl.learning.icm import Curiosity
 from cdi_rl.learning.rewards import DenseWaypoints, SampleRewards
@@ -32,12 +34,12 @@ __all__ = ["Agent", "buffer_kwargs", "make_agent", "make_curiosity", "sac_kwargs
 class Agent:
     """A SAC model with the pieces its buffer uses.
 
-    :ivar model: the SB3 SAC.
+    :ivar model: the SAC (SB3's or SBX's).
     :ivar rewards: the sample-time reward computation.
     :ivar curiosity: the ICM, or ``None``.
     """
 
-    model: SAC
+    model: OffPolicyAlgorithm
     rewards: SampleRewards
     curiosity: Curiosity | None
 
@@ -117,7 +119,7 @@ def make_agent(
     rewards = SampleRewards(rm, config.rewards, config.sac.gamma, waypoints)
     set_random_seed(config.seed)  # the ICM's initial weights
     curiosity = make_curiosity(config, env, width) if config.rewards.curiosity else None
-    model = SAC(
+    model = sac_class(config.sac.backend)(
         "MlpPolicy",
         env,
         replay_buffer_class=MachineReplayBuffer,

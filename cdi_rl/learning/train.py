@@ -32,12 +32,13 @@ from typing import IO, Any
 
 import numpy as np
 import torch
-from stable_baselines3 import SAC
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from cdi_plan.exceptions import InputError
 from cdi_plan.io.files import write_text_atomic
 from cdi_rl.configs import TrainConfig, config_to_dict, load_config
 from cdi_rl.learning.agent import Agent, buffer_kwargs, feature_dim, make_agent, make_curiosity
+from cdi_rl.learning.backends import load_sac
 from cdi_rl.learning.buffer import MachineReplayBuffer
 from cdi_rl.learning.callbacks import (
     CheckpointCallback,
@@ -289,7 +290,7 @@ def _load_agent(
     if curiosity is not None:
         curiosity.load_state_dict(state["icm"])
     kwargs = buffer_kwargs(rewards, curiosity, feature_dim(env, rm.n_states), rm.n_states)
-    model = SAC.load(ckpt / "model.zip", env=env, replay_buffer_kwargs=kwargs)
+    model = load_sac(ckpt / "model.zip", config.sac.backend, env=env, replay_buffer_kwargs=kwargs)
     model.load_replay_buffer(ckpt / "replay.pkl")
     buf = model.replay_buffer
     if not isinstance(buf, MachineReplayBuffer):
@@ -369,16 +370,21 @@ def _toml_value(value: Any) -> str:
     raise TypeError(f"cannot write {value!r} as TOML")
 
 
-def load_policy(path: str | Path, env: Any = None) -> SAC:
+def load_policy(path: str | Path, env: Any = None, backend: str = "sb3") -> OffPolicyAlgorithm:
     """Load a saved model (``final_model.zip`` or a checkpoint) for inference.
 
     The machine and the ICM are not part of the file: the model gets a plain one-slot
     replay buffer (``model.predict`` needs none; continue *training* with ``train(resume=True)``).
+
+    :param backend: the run's ``[sac] backend`` (:func:`load_run_config` reads it).
     """
     from stable_baselines3.common.buffers import ReplayBuffer
 
-    return SAC.load(
-        path, env=env, custom_objects={"replay_buffer_class": ReplayBuffer, "buffer_size": 1}
+    return load_sac(
+        Path(path),
+        backend,
+        env=env,
+        custom_objects={"replay_buffer_class": ReplayBuffer, "buffer_size": 1},
     )
 
 

@@ -1,0 +1,55 @@
+"""Which SAC implementation learns: SB3's (torch, the reference) or SBX's (JAX, jitted updates).
+
+``[sac] backend`` names one of :data:`BACKENDS`. Both classes are SB3 off-policy algorithms
+with SB3's API (``learn``, ``predict``, ``save``, callbacks, replay buffers), so the rest of
+cdi (the sample-time reward buffer, the CDI callback, the knowledge folder) does not know which
+one it drives. SBX (``sbx-rl``, the SB3 team's JAX port) runs SAC's gradient steps in one
+compiled call per update, ``gradient_steps`` of them on one sampled batch: on the tabletop
+task it is several times faster per env step (``benchmarks/bench_learning.py``,
+``docs/learning-stack.md``). It is an optional extra: ``pip install 'cdi[sbx]'``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+
+from cdi_plan.exceptions import InputError
+
+__all__ = ["BACKENDS", "backend_of", "load_sac", "sac_class"]
+
+BACKENDS = ("sb3", "sbx")
+"""``sb3``: Stable-Baselines3's SAC on torch; ``sbx``: SBX's SAC on JAX."""
+
+
+def sac_class(backend: str) -> type[OffPolicyAlgorithm]:
+    """Return the SAC class of ``backend``.
+
+    :raises InputError: ``backend`` is unknown, or ``sbx`` is not installed.
+    """
+    if backend == "sb3":
+        from stable_baselines3 import SAC
+
+        return SAC
+    if backend == "sbx":
+        try:
+            from sbx import SAC as SBXSAC
+        except ImportError as e:
+            raise InputError(
+                "[sac] backend = \"sbx\" needs sbx-rl: pip install 'cdi[sbx]' "
+                '(or set [sac] backend = "sb3")'
+            ) from e
+        return SBXSAC
+    raise InputError(f"[sac] backend: {backend!r} is not one of {', '.join(BACKENDS)}")
+
+
+def load_sac(path: Path, backend: str, **kwargs: Any) -> OffPolicyAlgorithm:
+    """Load a SAC model saved by ``backend``'s class (``kwargs`` as SB3's ``load``)."""
+    return sac_class(backend).load(path, **kwargs)
+
+
+def backend_of(model: OffPolicyAlgorithm) -> str:
+    """Return the backend whose class ``model`` is (``sbx`` for SBX's, else ``sb3``)."""
+    return "sbx" if type(model).__module__.split(".")[0] == "sbx" else "sb3"
