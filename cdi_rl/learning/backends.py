@@ -14,11 +14,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from cdi_plan.exceptions import InputError
 
-__all__ = ["BACKENDS", "backend_of", "load_sac", "sac_class"]
+__all__ = ["BACKENDS", "backend_of", "load_sac", "random_keys", "sac_class", "set_random_keys"]
 
 BACKENDS = ("sb3", "sbx")
 """``sb3``: Stable-Baselines3's SAC on torch; ``sbx``: SBX's SAC on JAX."""
@@ -35,7 +36,7 @@ def sac_class(backend: str) -> type[OffPolicyAlgorithm]:
         return SAC
     if backend == "sbx":
         try:
-            from sbx import SAC as SBXSAC
+            from cdi_rl.learning.sbx_sac import SBXSAC
         except ImportError as e:
             raise InputError(
                 "[sac] backend = \"sbx\" needs sbx-rl: pip install 'cdi[sbx]' "
@@ -51,5 +52,22 @@ def load_sac(path: Path, backend: str, **kwargs: Any) -> OffPolicyAlgorithm:
 
 
 def backend_of(model: OffPolicyAlgorithm) -> str:
-    """Return the backend whose class ``model`` is (``sbx`` for SBX's, else ``sb3``)."""
-    return "sbx" if type(model).__module__.split(".")[0] == "sbx" else "sb3"
+    """Return ``model``'s backend: ``sbx`` for SBX's class or a subclass of it, else ``sb3``."""
+    return "sbx" if any(c.__module__.split(".")[0] == "sbx" for c in type(model).__mro__) else "sb3"
+
+
+def random_keys(model: OffPolicyAlgorithm) -> dict[str, np.ndarray]:
+    """Return the backend's own random state beside torch's and numpy's (SBX: its JAX keys)."""
+    if backend_of(model) != "sbx":
+        return {}
+    from cdi_rl.learning import sbx_sac
+
+    return sbx_sac.random_keys(model)  # type: ignore[arg-type]
+
+
+def set_random_keys(model: OffPolicyAlgorithm, keys: dict[str, np.ndarray]) -> None:
+    """Restore what :func:`random_keys` returned (nothing for SB3)."""
+    if keys and backend_of(model) == "sbx":
+        from cdi_rl.learning import sbx_sac
+
+        sbx_sac.set_random_keys(model, keys)  # type: ignore[arg-type]

@@ -38,7 +38,7 @@ from cdi_plan.exceptions import InputError
 from cdi_plan.io.files import write_text_atomic
 from cdi_rl.configs import TrainConfig, config_to_dict, load_config
 from cdi_rl.learning.agent import Agent, buffer_kwargs, feature_dim, make_agent, make_curiosity
-from cdi_rl.learning.backends import load_sac
+from cdi_rl.learning.backends import load_sac, random_keys, set_random_keys
 from cdi_rl.learning.buffer import MachineReplayBuffer
 from cdi_rl.learning.callbacks import (
     CheckpointCallback,
@@ -308,6 +308,7 @@ def _rng_state(model: Any) -> dict[str, Any]:
         "numpy": np.random.get_state(),
         "random": random.getstate(),
         "action_space": model.action_space.np_random.bit_generator.state,
+        "backend": random_keys(model),  # SBX: its JAX keys
     }
 
 
@@ -316,6 +317,7 @@ def _set_rng_state(model: Any, rng: dict[str, Any]) -> None:
     np.random.set_state(rng["numpy"])
     random.setstate(rng["random"])
     model.action_space.np_random.bit_generator.state = rng["action_space"]
+    set_random_keys(model, rng.get("backend", {}))
 
 
 def _open_record(out: Path, config: TrainConfig, state: dict[str, Any] | None) -> IO[str] | None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import sys
 from pathlib import Path
 
@@ -83,3 +84,48 @@ def test_an_sbx_policy_survives_the_knowledge_folder(tmp_path: Path) -> None:
     policy.start()
     loaded.start()
     np.testing.assert_allclose(loaded(obs), policy(obs), rtol=1e-6)
+
+
+def test_the_fast_sbx_policy_draws_what_sbx_draws() -> None:
+    sbx = pytest.importorskip("sbx", reason="the sbx backend needs sbx-rl: pip install 'cdi[sbx]'")
+    from cdi_rl.learning.sbx_sac import FastSACPolicy
+
+    actions = []
+    for cls in (sbx.SAC, sac_class("sbx")):  # one after the other: SB3 seeds numpy globally
+        agent, _ = _agent("sbx", train_freq=2)
+        model = cls("MlpPolicy", agent.model.env, replay_buffer_class=MachineReplayBuffer,
+                    replay_buffer_kwargs=agent.model.replay_buffer_kwargs, learning_starts=50,
+                    policy_kwargs={"net_arch": [16, 16]}, batch_size=16, train_freq=2,
+                    gradient_steps=2, seed=3)  # fmt: skip
+        model.learn(150)
+        actions.append(np.array(model.replay_buffer.actions[:150]))
+    assert isinstance(model.policy, FastSACPolicy)
+    np.testing.assert_array_equal(actions[0], actions[1])  # the same keys, the same draws
+    assert np.abs(actions[1][60:]).sum() > 0
+
+
+def test_an_sbx_run_resumed_from_its_checkpoint_is_the_uninterrupted_run(tmp_path: Path) -> None:
+    pytest.importorskip("sbx", reason="the sbx backend needs sbx-rl: pip install 'cdi[sbx]'")
+    from cdi_rl.configs import load_config
+    from cdi_rl.learning.train import train
+
+    tiny = tmp_path / "tiny.toml"
+    tiny.write_text(
+        '[sac]\nbackend = "sbx"\nnet_arch = [16, 16]\nbatch_size = 16\nlearning_starts = 50\n'
+        "[eval]\nevery = 100\ncheckpoint_every = 100\n"
+        "[icm]\nfeature_dim = 8\nencoder_hidden = [16]\nmodel_hidden = [16]\n",
+        encoding="utf-8",
+    )
+    full, cut = tmp_path / "full", tmp_path / "cut"
+    train(load_config(tiny, method="bimodel", steps=330, seed=2), full, tensorboard=False)
+    train(load_config(tiny, method="bimodel", steps=230, seed=2), cut, tensorboard=False)
+    result = train(load_config(tiny, method="bimodel", steps=330, seed=2), cut, resume=True,
+                   tensorboard=False)  # fmt: skip
+    assert result.resumed_from is not None and result.steps == 330
+
+    def rows(folder: Path) -> list[dict[str, str]]:  # all but the wall-clock columns
+        with (folder / "eval.csv").open(encoding="utf-8") as f:
+            return [{k: v for k, v in r.items() if k not in ("wall_s", "steps_per_s")}
+                    for r in csv.DictReader(f)]  # fmt: skip
+
+    assert rows(full) == rows(cut)  # the JAX keys are part of the checkpoint
