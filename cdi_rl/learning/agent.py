@@ -96,10 +96,19 @@ def sac_kwargs(config: TrainConfig) -> dict[str, Any]:
 
 
 def buffer_kwargs(
-    rewards: SampleRewards, curiosity: Curiosity | None, features: int, slots: int
+    rewards: SampleRewards,
+    curiosity: Curiosity | None,
+    features: int,
+    slots: int,
+    icm_batch: int = 0,
 ) -> dict[str, Any]:
-    """Return the ``replay_buffer_kwargs`` of a :class:`MachineReplayBuffer`."""
-    return {"rewards": rewards, "curiosity": curiosity, "feature_dim": features, "slots": slots}
+    """Return the ``replay_buffer_kwargs`` of a :class:`MachineReplayBuffer`.
+
+    :param icm_batch: ``[sac] batch_size`` (the ICM sees a sample one gradient step's batch
+        at a time); ``0``: the whole sample.
+    """
+    return {"rewards": rewards, "curiosity": curiosity, "feature_dim": features, "slots": slots,
+            "icm_batch": icm_batch}  # fmt: skip
 
 
 def make_agent(
@@ -123,7 +132,9 @@ def make_agent(
         "MlpPolicy",
         env,
         replay_buffer_class=MachineReplayBuffer,
-        replay_buffer_kwargs=buffer_kwargs(rewards, curiosity, feature_dim(env, width), width),
+        replay_buffer_kwargs=buffer_kwargs(
+            rewards, curiosity, feature_dim(env, width), width, config.sac.batch_size
+        ),
         **sac_kwargs(config),
     )
     return Agent(model, rewards, curiosity)

@@ -96,6 +96,11 @@ class MachineReplayBuffer(ReplayBuffer):
         slots=...)``) are stored by symbolic state, so that any later machine labels them;
         those stored under an older machine (its ``version``) are replayed from a uniform live
         state of the current one.
+    :param icm_batch: the transitions of one gradient step (``[sac] batch_size``). A sample of
+        several (SBX samples ``gradient_steps`` batches at once) reaches the ICM one such
+        batch after the other, so that ``icm.update_every`` counts gradient steps, the ICM
+        takes the same updates on the same batches whatever the back-end, and each batch's
+        bonus is read under the ICM the batches before it left. ``0``: the whole sample.
     """
 
     def __init__(
@@ -113,6 +118,7 @@ class MachineReplayBuffer(ReplayBuffer):
         feature_dim: int,
         icm_updates: bool = True,
         slots: int | None = None,
+        icm_batch: int = 0,
     ) -> None:
         if optimize_memory_usage:
             raise ValueError("MachineReplayBuffer does not support optimize_memory_usage")
@@ -142,6 +148,7 @@ class MachineReplayBuffer(ReplayBuffer):
         self.curiosity = curiosity
         self.feature_dim = feature_dim
         self.icm_updates = icm_updates
+        self.icm_batch = icm_batch
         self.icm_batches = 0
         self.stats = BatchStats()
         shape = (self.buffer_size, self.n_envs)
@@ -322,11 +329,16 @@ class MachineReplayBuffer(ReplayBuffer):
         a = torch.as_tensor(actions, device=dev)
         s2 = torch.as_tensor(next_obs[:, : self.feature_dim], device=dev)
         every = self.curiosity.config.update_every
-        self.icm_batches += 1
-        if self.icm_updates and (self.icm_batches - 1) % every == 0:
-            bonus = self.curiosity.bonus_and_update(s, a, s2)
-        else:
-            bonus = self.curiosity.bonus(s, a, s2)
+        size = self.icm_batch if 0 < self.icm_batch < len(s) else max(len(s), 1)
+        parts = []
+        for j in range(0, len(s), size):
+            part = slice(j, j + size)
+            self.icm_batches += 1
+            if self.icm_updates and (self.icm_batches - 1) % every == 0:
+                parts.append(self.curiosity.bonus_and_update(s[part], a[part], s2[part]))
+            else:
+                parts.append(self.curiosity.bonus(s[part], a[part], s2[part]))
+        bonus = torch.cat(parts) if len(parts) > 1 else parts[0]
         return np.asarray(bonus.cpu().numpy(), dtype=np.float64)
 
     # -- checkpoints ------------------------------------------------------------------------

@@ -289,7 +289,8 @@ def _load_agent(
     curiosity = make_curiosity(config, env, rm.n_states) if config.rewards.curiosity else None
     if curiosity is not None:
         curiosity.load_state_dict(state["icm"])
-    kwargs = buffer_kwargs(rewards, curiosity, feature_dim(env, rm.n_states), rm.n_states)
+    kwargs = buffer_kwargs(rewards, curiosity, feature_dim(env, rm.n_states), rm.n_states,
+                           config.sac.batch_size)  # fmt: skip
     model = load_sac(ckpt / "model.zip", config.sac.backend, env=env, replay_buffer_kwargs=kwargs)
     model.load_replay_buffer(ckpt / "replay.pkl")
     buf = model.replay_buffer

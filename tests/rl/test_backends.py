@@ -129,3 +129,29 @@ def test_an_sbx_run_resumed_from_its_checkpoint_is_the_uninterrupted_run(tmp_pat
                     for r in csv.DictReader(f)]  # fmt: skip
 
     assert rows(full) == rows(cut)  # the JAX keys are part of the checkpoint
+
+
+def test_the_icm_sees_a_multi_step_sample_one_gradient_batch_at_a_time() -> None:
+    import copy
+
+    import torch
+
+    agent, _ = _agent("sb3")
+    agent.model.learn(120)
+    buf = agent.buffer
+    assert buf.icm_batch == 16  # [sac] batch_size
+    twin = copy.deepcopy(buf)  # the same transitions and counters
+    twin.attach(buf.rewards_spec, copy.deepcopy(buf.curiosity))  # the same ICM and scale
+    inds = np.random.default_rng(0).integers(0, 120, size=64)
+    assert buf.curiosity is not None
+    before = buf.curiosity.updates
+    np.random.seed(1)
+    whole = buf._get_samples(inds)  # one sample of four gradient steps (SBX)
+    np.random.seed(1)
+    parts = [twin._get_samples(inds[j : j + 16]) for j in range(0, 64, 16)]  # SB3: one each
+    assert twin.curiosity is not None
+    assert buf.curiosity.updates - before == twin.curiosity.updates - before == 2  # every 2nd
+    pairs = zip(buf.curiosity.model.parameters(), twin.curiosity.model.parameters(), strict=True)
+    for p, q in pairs:
+        torch.testing.assert_close(p, q, rtol=0, atol=0)
+    torch.testing.assert_close(whole.rewards, torch.cat([p.rewards for p in parts]))
