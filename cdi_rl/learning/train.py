@@ -373,18 +373,26 @@ def _toml_value(value: Any) -> str:
     raise TypeError(f"cannot write {value!r} as TOML")
 
 
-def load_policy(path: str | Path, env: Any = None, backend: str = "sb3") -> OffPolicyAlgorithm:
+def load_policy(
+    path: str | Path, env: Any = None, backend: str | None = None
+) -> OffPolicyAlgorithm:
     """Load a saved model (``final_model.zip`` or a checkpoint) for inference.
 
     The machine and the ICM are not part of the file: the model gets a plain one-slot
     replay buffer (``model.predict`` needs none; continue *training* with ``train(resume=True)``).
 
-    :param backend: the run's ``[sac] backend`` (:func:`load_run_config` reads it).
+    :param backend: the ``[sac] backend`` that saved it; ``None``: the one in the run's
+        ``config.toml`` (beside the file, or one folder up for a checkpoint), else ``"sb3"``.
     """
     from stable_baselines3.common.buffers import ReplayBuffer
 
+    path = Path(path)
+    if backend is None:
+        configs = [p / "config.toml" for p in (path.parent, path.parent.parent)]
+        found = next((c for c in configs if c.is_file()), None)
+        backend = load_config(found).sac.backend if found is not None else "sb3"
     return load_sac(
-        Path(path),
+        path,
         backend,
         env=env,
         custom_objects={"replay_buffer_class": ReplayBuffer, "buffer_size": 1},

@@ -129,6 +129,9 @@ def test_an_sbx_run_resumed_from_its_checkpoint_is_the_uninterrupted_run(tmp_pat
                     for r in csv.DictReader(f)]  # fmt: skip
 
     assert rows(full) == rows(cut)  # the JAX keys are part of the checkpoint
+    from cdi_rl.learning.train import load_policy
+
+    assert backend_of(load_policy(full / "final_model.zip")) == "sbx"  # the run's config says
 
 
 def test_the_icm_sees_a_multi_step_sample_one_gradient_batch_at_a_time() -> None:
