@@ -135,11 +135,11 @@ def train_bridge(config: TrainConfig, out: str | Path) -> list[Row]:
     :raises InputError: the plan does not fail under the novelty.
     """
     import torch
-    from stable_baselines3 import SAC
 
     from cdi_rl.cdi.hybrid import HybridAgent
     from cdi_rl.envs.registry import load_world
     from cdi_rl.learning.agent import sac_kwargs
+    from cdi_rl.learning.backends import sac_class
     from cdi_rl.learning.train import write_toml
 
     out = Path(out)
@@ -167,7 +167,7 @@ def train_bridge(config: TrainConfig, out: str | Path) -> list[Row]:
     calls, env = make(train_starts, "random")
     _, eval_env = make(held, "cycle")
     write_toml(config_to_dict(config), out / "config.toml")
-    model = SAC("MlpPolicy", env, **sac_kwargs(config))
+    model = sac_class(config.sac.backend)("MlpPolicy", env, **sac_kwargs(config))
     every = BridgeCallback(eval_env, calls, out / "eval.csv", config.steps, config.eval.every,
                            len(held))  # fmt: skip
     try:

@@ -121,9 +121,10 @@ def train_her(config: TrainConfig, out: str | Path) -> list[dict[str, float]]:
     horizon when below it (HER samples complete episodes only).
     """
     import torch
-    from stable_baselines3 import SAC, HerReplayBuffer
+    from stable_baselines3 import HerReplayBuffer
 
     from cdi_rl.learning.agent import sac_kwargs
+    from cdi_rl.learning.backends import sac_class
     from cdi_rl.learning.callbacks import EvalCallback
     from cdi_rl.learning.eval_log import read_rows
     from cdi_rl.learning.train import write_toml
@@ -137,7 +138,7 @@ def train_her(config: TrainConfig, out: str | Path) -> list[dict[str, float]]:
     kwargs = sac_kwargs(config)
     kwargs["learning_starts"] = max(config.sac.learning_starts, config.task.horizon)
     her = {"n_sampled_goal": HER_SAMPLED_GOALS, "goal_selection_strategy": HER_GOAL_SELECTION}
-    model = SAC(
+    model = sac_class(config.sac.backend)(
         "MultiInputPolicy", env, replay_buffer_class=HerReplayBuffer,
         replay_buffer_kwargs=her, **kwargs,
     )  # fmt: skip

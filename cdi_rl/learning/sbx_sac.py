@@ -8,7 +8,8 @@ actions SBX's policy draws with the same key (``tests/rl/test_backends.py``) at 
 the overhead. Needs ``sbx-rl`` (``pip install 'cdi[sbx]'``); imported only by
 :mod:`cdi_rl.learning.backends` when ``[sac] backend = "sbx"``.
 
-:class:`SBXSAC` is SBX's ``SAC`` with :class:`FastSACPolicy` as its ``"MlpPolicy"``: nothing
+:class:`SBXSAC` is SBX's ``SAC`` with :class:`FastSACPolicy` as its ``"MlpPolicy"`` and
+``"MultiInputPolicy"`` (HER's): nothing
 else changes (updates, entropy, target networks are SBX's).
 """
 
@@ -46,11 +47,12 @@ class FastSACPolicy(SACPolicy):
 
 
 class SBXSAC(SAC):
-    """SBX's ``SAC``; ``"MlpPolicy"`` is :class:`FastSACPolicy`."""
+    """SBX's ``SAC``; ``"MlpPolicy"`` and ``"MultiInputPolicy"`` are :class:`FastSACPolicy`."""
 
     policy_aliases: ClassVar[dict[str, type[SACPolicy]]] = {
         **SAC.policy_aliases,
         "MlpPolicy": FastSACPolicy,
+        "MultiInputPolicy": FastSACPolicy,  # SBX flattens Dict observations into the same MLP
     }
 
 

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import csv
+import json
 import sys
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -158,3 +160,23 @@ def test_the_icm_sees_a_multi_step_sample_one_gradient_batch_at_a_time() -> None
     for p, q in pairs:
         torch.testing.assert_close(p, q, rtol=0, atol=0)
     torch.testing.assert_close(whole.rewards, torch.cat([p.rewards for p in parts]))
+
+
+def test_the_hygoal_and_bridge_baselines_learn_on_the_configured_backend(tmp_path: Path) -> None:
+    pytest.importorskip("sbx", reason="the sbx backend needs sbx-rl: pip install 'cdi[sbx]'")
+    from cdi_rl.experiments.her import train_her
+    from cdi_rl.experiments.methods import get_method
+    from cdi_rl.experiments.spec import RunSpec
+    from cdi_rl.learning.backends import load_sac
+
+    sac = {"learning_starts": 50, "batch_size": 16, "net_arch": [16], "backend": "sbx",
+           "train_freq": 2, "gradient_steps": 2}  # fmt: skip
+    small = {"task": {"pool": 2, "held_out": 1}, "eval": {"every": 100}, "sac": sac}
+    bridge = config_from_dict(small, method="rapidlearn", novelty="elevated", steps=150)
+    get_method("bridge").run(RunSpec("tabletop", "elevated", "bridge", 0, bridge), tmp_path / "b")
+    her = config_from_dict(small, method="sac", novelty="elevated", steps=200)
+    assert train_her(her, tmp_path / "h")[-1]["step"] >= 200
+    assert backend_of(load_sac(tmp_path / "b" / "final_model.zip", "sbx")) == "sbx"
+    with zipfile.ZipFile(tmp_path / "h" / "final_model.zip") as z:  # HER's loads with its env
+        policy = json.loads(z.read("data"))["policy_class"]["__module__"]
+    assert policy == "cdi_rl.learning.sbx_sac"  # FastSACPolicy, for Dict observations too
