@@ -90,6 +90,9 @@ class ICMConfig:
         _check(self.update_every >= 1, "icm.update_every must be at least 1")
 
 
+SACBackend = Literal["sb3", "sbx"]  # the SACs of [sac] backend (cdi_rl.learning.backends)
+
+
 @dataclass(frozen=True, slots=True)
 class SACConfig:
     """Stable-Baselines3 SAC hyper-parameters for the short tabletop tasks."""
@@ -116,9 +119,8 @@ class SACConfig:
     """Hidden sizes of actor and critics (2.7x faster than 256x256 on CPU, see docs)."""
     device: str = "cpu"
     """Torch device; small nets run faster on the CPU."""
-    backend: Literal["sb3", "sbx"] = "sb3"
-    """Which SAC learns: ``"sb3"`` (Stable-Baselines3 on torch, the reference) or ``"sbx"``
-    (SBX on JAX, jitted updates; ``pip install 'cdi[sbx]'``); see ``docs/learning-stack.md``."""
+    backend: SACBackend = "sb3"
+    """``"sb3"`` (SB3 on torch, the reference) or ``"sbx"`` (JAX; ``pip install 'cdi[sbx]'``)."""
     torch_threads: int = 1
     """Torch intra-op threads (``torch.set_num_threads``); ``0`` keeps torch's choice. One
     thread is ~30x faster than two on a loaded 2-core machine for these small nets."""

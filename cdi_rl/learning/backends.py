@@ -1,28 +1,27 @@
 """Which SAC implementation learns: SB3's (torch, the reference) or SBX's (JAX, jitted updates).
 
-``[sac] backend`` names one of :data:`BACKENDS`. Both classes are SB3 off-policy algorithms
-with SB3's API (``learn``, ``predict``, ``save``, callbacks, replay buffers), so the rest of
-cdi (the sample-time reward buffer, the CDI callback, the knowledge folder) does not know which
-one it drives. SBX (``sbx-rl``, the SB3 team's JAX port) runs SAC's gradient steps in one
-compiled call per update, ``gradient_steps`` of them on one sampled batch: on the tabletop
-task it is several times faster per env step (``benchmarks/bench_learning.py``,
-``docs/learning-stack.md``). It is an optional extra: ``pip install 'cdi[sbx]'``.
+``[sac] backend`` names one (:data:`cdi_rl.configs.SACBackend`). Both classes are SB3
+off-policy algorithms with SB3's API (``learn``, ``predict``, ``save``, callbacks, replay
+buffers), so the rest of cdi (the sample-time reward buffer, the CDI callback, the knowledge
+folder) does not know which one it drives. SBX (``sbx-rl``, the SB3 team's JAX port) runs
+SAC's gradient steps in one compiled call per update, ``gradient_steps`` of them on one sampled
+batch: on the tabletop task 1.6x (one env step per update) to 2.8x (eight) the env steps/s of
+SB3's (``benchmarks/bench_learning.py``, ``docs/learning-stack.md``). It is an optional extra:
+``pip install 'cdi[sbx]'``.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, get_args
 
 import numpy as np
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from cdi_plan.exceptions import InputError
+from cdi_rl.configs import SACBackend
 
-__all__ = ["BACKENDS", "backend_of", "load_sac", "random_keys", "sac_class", "set_random_keys"]
-
-BACKENDS = ("sb3", "sbx")
-"""``sb3``: Stable-Baselines3's SAC on torch; ``sbx``: SBX's SAC on JAX."""
+__all__ = ["backend_of", "load_sac", "random_keys", "sac_class", "set_random_keys"]
 
 
 def sac_class(backend: str) -> type[OffPolicyAlgorithm]:
@@ -43,7 +42,7 @@ def sac_class(backend: str) -> type[OffPolicyAlgorithm]:
                 '(or set [sac] backend = "sb3")'
             ) from e
         return SBXSAC
-    raise InputError(f"[sac] backend: {backend!r} is not one of {', '.join(BACKENDS)}")
+    raise InputError(f"[sac] backend: {backend!r} is not one of {', '.join(get_args(SACBackend))}")
 
 
 def load_sac(path: Path, backend: str, **kwargs: Any) -> OffPolicyAlgorithm:
