@@ -48,6 +48,8 @@ class Operator:
         printed as ``(not (= ?p obj))`` (or a conjunction of equalities for several parameters).
     :ivar numeric_precondition: numeric conditions over lifted fluents.
     :ivar numeric_effect: numeric effects, evaluated in the pre-state.
+    :ivar distinct: pairs of parameter variables that must name different objects, printed as
+        ``(not (= ?a ?b))`` (each pair sorted).
     """
 
     name: str
@@ -60,6 +62,7 @@ class Operator:
     excluded: frozenset[tuple[str, ...]] = field(default_factory=frozenset)
     numeric_precondition: tuple[NumericCondition, ...] = ()
     numeric_effect: tuple[NumericEffect, ...] = ()
+    distinct: frozenset[tuple[str, str]] = frozenset()
 
     @property
     def variables(self) -> tuple[str, ...]:
@@ -107,6 +110,8 @@ class Operator:
         if args in self.excluded:
             return False
         b = self.binding(args)
+        if any(b[x] == b[y] for x, y in self.distinct):
+            return False
         return (
             all(ground(a, b) in state.facts for a in self.precondition)
             and not any(ground(a, b) in state.facts for a in self.negative_precondition)

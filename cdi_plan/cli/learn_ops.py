@@ -91,6 +91,20 @@ __all__ = ["main"]
     help="Let preconditions name objects every training problem has (domain constants).",
 )
 @click.option(
+    "--inequalities/--no-inequalities",
+    default=True,
+    show_default=True,
+    help="Labelled mode: require (not (= ?a ?b)) of two parameters never seen naming one "
+    "object, unless the other preconditions already keep them apart (see docs/learning.md).",
+)
+@click.option(
+    "--implied/--no-implied",
+    default=True,
+    show_default=True,
+    help="Labelled mode: leave out a one-argument precondition the others imply in every "
+    "sampled state (see docs/learning.md).",
+)
+@click.option(
     "--split-kinds/--no-split-kinds",
     default=True,
     show_default=True,
@@ -117,6 +131,8 @@ def main(
     min_evidence: float,
     unseen_bounds: str,
     constants: bool,
+    inequalities: bool,
+    implied: bool,
     split_kinds: bool,
     context_depth: int,
     domain_name: str,
@@ -144,6 +160,8 @@ def main(
         unseen_bounds=unseen_bounds,  # type: ignore[arg-type]
         negative_guards=negative_guards,
         split_kinds=split_kinds,
+        inequalities=inequalities,
+        implied=implied,
     )
     learner = OperatorLearner(config)
     path = "<stdin>" if transitions == "-" else transitions

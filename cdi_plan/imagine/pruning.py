@@ -2,7 +2,8 @@
 
 Operator ``a`` *dominates* ``b`` when, under some renaming of ``a``'s parameters onto ``b``'s
 (types kept): their effects are equal, ``a``'s preconditions (positive and negative) are a
-subset of ``b``'s, every grounding ``a`` excludes ``b`` excludes too, and ``a`` costs no more.
+subset of ``b``'s, every grounding ``a`` excludes ``b`` excludes too, every pair of parameters
+``a`` keeps distinct ``b`` keeps distinct too, and ``a`` costs no more.
 Then ``a`` is applicable wherever ``b`` is, with the same successor, at no higher cost, so ``b``
 can be dropped without losing any plan or making an optimal plan dearer. Operators without a
 cost count as cost 1. Numeric conditions and effects take part the same way: the renaming must
@@ -118,6 +119,10 @@ def _covers(a: Operator, b: Operator, mapping: dict[str, str]) -> bool:
         return False
     if not {_rename(x, mapping) for x in a.negative_precondition} <= b.negative_precondition:
         return False
+    for x, y in a.distinct:
+        u, v = mapping.get(x, x), mapping.get(y, y)
+        if (min(u, v), max(u, v)) not in b.distinct:
+            return False
     if not a.excluded:
         return True
     position = {v: i for i, v in enumerate(b.variables)}

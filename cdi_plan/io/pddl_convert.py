@@ -95,6 +95,7 @@ class _ActionReader:
         self.pre: set[Atom] = set()
         self.neg: set[Atom] = set()
         self.excluded: set[tuple[str, ...]] = set()
+        self.distinct: set[tuple[str, str]] = set()
         self.add: set[Atom] = set()
         self.delete: set[Atom] = set()
         self.cost: Number | None = None
@@ -117,6 +118,7 @@ class _ActionReader:
             frozenset(self.excluded),
             numeric_precondition=tuple(sorted(self.numeric_pre, key=str)),
             numeric_effect=tuple(sorted(self.numeric_eff, key=str)),
+            distinct=frozenset(self.distinct),
         )
 
     def condition(self, cond: Formula) -> None:
@@ -124,12 +126,24 @@ class _ActionReader:
             self.pre.add(_atom(cond))
         elif isinstance(cond, Not) and isinstance(cond.argument, Predicate):
             self.neg.add(_atom(cond.argument))
+        elif (
+            isinstance(cond, Not)
+            and isinstance(cond.argument, EqualTo)
+            and self.between(cond.argument)
+        ):
+            pair = sorted((_term(cond.argument.left), _term(cond.argument.right)))
+            self.distinct.add((pair[0], pair[1]))
         elif isinstance(cond, Not) and isinstance(cond.argument, EqualTo | And):
             self.excluded.add(self.exclusion(cond.argument))
         elif is_numeric_condition(cond):
             self.numeric_pre.append(self.numeric(read_condition, cond))
         else:
             raise UnsupportedFeature(f"precondition {cond} ({_feature(cond)}) in {self.where}")
+
+    def between(self, eq: EqualTo) -> bool:
+        """Return whether ``eq`` equates two parameters (``(= ?a ?b)``)."""
+        variables = {v for v, _ in self.params}
+        return _term(eq.left) in variables and _term(eq.right) in variables
 
     def exclusion(self, formula: Formula) -> tuple[str, ...]:
         """Read ``(= ?p obj)`` or a conjunction of one equality per parameter."""
@@ -149,7 +163,7 @@ class _ActionReader:
             raise UnsupportedFeature(
                 f"equality (not {formula}) in {self.where}: only the exclusion of a whole "
                 "grounding, (not (= ?p obj)) or (not (and (= ?p1 o1) ...)) over every "
-                "parameter, is supported"
+                "parameter, or of two parameters, (not (= ?a ?b)), is supported"
             )
         return tuple(binding[v] for v in variables)
 

@@ -155,6 +155,7 @@ class _Builder:
         pre += [Not(self.atom(a, vt)) for a in sorted(op.negative_precondition)]
         pre += [self.condition(c, vt) for c in sorted(op.numeric_precondition, key=str)]
         pre += [self.exclusion(op, g, vt) for g in sorted(op.excluded) if g]
+        pre += [Not(EqualTo(self.term(a, vt), self.term(b, vt))) for a, b in sorted(op.distinct)]
         eff: list[Formula] = [self.atom(a, vt) for a in sorted(op.add)]
         eff += [Not(self.atom(a, vt)) for a in sorted(op.delete - op.add)]
         eff += [self.effect(e, vt) for e in sorted(op.numeric_effect, key=str)]
@@ -184,7 +185,7 @@ def _requirements(domain: Domain) -> set[Requirements]:
     ops = domain.operators
     if any(op.negative_precondition for op in ops):
         reqs.add(Requirements.NEG_PRECONDITION)
-    if any(op.excluded for op in ops):
+    if any(op.excluded or op.distinct for op in ops):
         reqs |= {Requirements.EQUALITY, Requirements.NEG_PRECONDITION}
     if _declares_cost(domain):
         reqs.add(Requirements.ACTION_COSTS)

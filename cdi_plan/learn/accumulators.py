@@ -77,6 +77,8 @@ class Accumulator:
         ``None``.
     :ivar observations: the distinct observations, in the order first seen (a dict used as an
         ordered set: recomputing replays them in that order, so the result is deterministic).
+    :ivar equal_positions: the parameter positions ``(i, j)``, ``i < j``, some observation
+        bound to one object.
     """
 
     name: str
@@ -91,6 +93,7 @@ class Accumulator:
     costs: _Costs = field(default_factory=_Costs)
     observations: dict[Observation, None] = field(default_factory=dict)
     param_objects: list[set[str]] = field(default_factory=list)
+    equal_positions: set[tuple[int, int]] = field(default_factory=set)
     pre: set[Atom] | None = None
     neg_pre: set[Atom] | None = None
     post: set[Atom] | None = None
@@ -146,11 +149,20 @@ class Accumulator:
         self.observations[obs] = None
         for objs, arg in zip(self.param_objects, args, strict=True):
             objs.add(arg)
+        if len(set(args)) < len(args):
+            self._note_equal(args)
         if self._add_constants(args, [*changed, *(s2.facts ^ s.facts)]):
             return
         lifter = self.lifter(args, s.facts, s2.facts)
         self._filter(args, lifter, s, s2)
         self._explain(lifter, s, s2, obs)
+
+    def _note_equal(self, args: tuple[str, ...]) -> None:
+        positions: dict[str, list[int]] = {}
+        for i, arg in enumerate(args):
+            positions.setdefault(arg, []).append(i)
+        for same in positions.values():
+            self.equal_positions.update((i, j) for k, i in enumerate(same) for j in same[k + 1 :])
 
     def _add_constants(self, args: tuple[str, ...], changed: list[Atom]) -> bool:
         """Make the non-argument objects of changed atoms constants; recompute if there are new."""

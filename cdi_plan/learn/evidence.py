@@ -12,6 +12,7 @@ from __future__ import annotations
 import itertools
 import math
 import random
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import TYPE_CHECKING
@@ -148,6 +149,33 @@ class Evidence:
         the data ran.
         """
         return name in self.dynamic and name not in self.decreased
+
+    def _samples(self) -> Iterator[_Sample]:
+        """Yield every sampled state once (the pool, then the operators' own samples)."""
+        seen: set[int] = set()
+        for sample in itertools.chain(self.pool, *self.own.values()):
+            if id(sample) not in seen:
+                seen.add(id(sample))
+                yield sample
+
+    def satisfiable(self, patterns: list[Atom]) -> bool:
+        """Return whether some sampled state (pooled or an operator's own) matches ``patterns``."""
+        return any(_bindings(patterns, s.indexes()[0], {}) for s in self._samples())
+
+    def implies(self, patterns: list[Atom], target: Atom, least: int = 10) -> bool:
+        """Return whether ``target`` held at every match of ``patterns`` in the sampled states.
+
+        :param least: the matches needed (fewer say nothing: ``False``).
+        """
+        matches = 0
+        for sample in self._samples():
+            facts = sample.indexes()[0]
+            have = set(facts.get(target.name, ()))
+            for binding in _bindings(patterns, facts, {}):
+                if tuple(binding.get(t, t) for t in target.args) not in have:
+                    return False
+                matches += 1
+        return matches >= least
 
     def failure(self, action: Atom, state: State) -> None:
         """Record a failed execution (at most 1,000 per action name are kept)."""

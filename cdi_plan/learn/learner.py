@@ -18,13 +18,14 @@ from collections.abc import Iterable, Mapping
 from dataclasses import replace
 from fractions import Fraction
 
-from cdi_plan.domain import OBJECT, Domain, Operator, Signature
+from cdi_plan.domain import OBJECT, Domain, Operator, Signature, substitute
 from cdi_plan.exceptions import InputError
 from cdi_plan.learn.accumulators import Accumulator
 from cdi_plan.learn.codec import AtomIndex
 from cdi_plan.learn.constraints import constrain
 from cdi_plan.learn.context import EQUAL, Context, equality_condition, is_equality
 from cdi_plan.learn.evidence import Evidence
+from cdi_plan.learn.implied import distinct_pairs, implied_atoms
 from cdi_plan.learn.kinds import Kinds, compatible, kinds_of, merged
 from cdi_plan.learn.learner_config import LearnerConfig, Mode
 from cdi_plan.learn.lifting import CanonicalEffect, canonical_effect, numeric_changes
@@ -316,13 +317,13 @@ class OperatorLearner:
             variables, context = acc.context.preconditions(self._moves, own, acc.pre_states)
             types += [self.vocabulary.join(acc.context.objects[v]) for v in variables]
             position = {v: f"?{acc.arity + i}" for i, v in enumerate(variables)}
-            context = {_rename(a, position) for a in context}
+            context = {substitute(a, position) for a in context}
         rename = readable_variables(types)
         params = tuple((rename[f"?{i}"], t) for i, t in enumerate(types))
         equal = tuple(equality_condition(a).substitute(rename) for a in context if is_equality(a))
         context = {a for a in context if not is_equality(a)}
         informative = self._informative(own | context)
-        pre = {_rename(a, rename) for a in self._one_orientation(informative)}
+        pre = {substitute(a, rename) for a in self._one_orientation(informative)}
         add, delete = acc.effects()
         candidates = frozenset(
             a for a in acc.negative_precondition() if self._typed(a, types, signatures)
@@ -330,19 +331,27 @@ class OperatorLearner:
         if not self.config.negative_preconditions:
             need = self.config.min_evidence
             candidates = self._evidence.negative_guards(acc, candidates, need)
-        neg = {_rename(a, rename) for a in candidates}
+        neg = {substitute(a, rename) for a in candidates}
+        distinct: frozenset[tuple[str, str]] = frozenset()
+        if self.config.implied and self._labelled.get(name) is acc:
+            pre -= implied_atoms(pre, self._changed.__contains__, self._evidence)
+        if self.config.inequalities and self._labelled.get(name) is acc:
+            v = [rename[f"?{i}"] for i in range(acc.arity)]
+            distinct = distinct_pairs(v, acc.param_objects, acc.equal_positions, self.vocabulary,
+                                      pre, neg, self._evidence.satisfiable)  # fmt: skip
         unseen = unseen_bounds(acc, numeric, self.config.unseen_bounds, guarded, self._evidence)
         return Operator(
             name,
             params,
             frozenset(pre),
             frozenset(neg),
-            frozenset(_rename(a, rename) for a in add),
-            frozenset(_rename(a, rename) for a in delete),
+            frozenset(substitute(a, rename) for a in add),
+            frozenset(substitute(a, rename) for a in delete),
             acc.costs.minimum,
             numeric_precondition=tuple(c.substitute(rename) for c in (*numeric.conditions, *unseen))
             + equal,
             numeric_effect=tuple(e.substitute(rename) for e in numeric.effects),
+            distinct=distinct,
         )
 
     def _moves(self, name: str) -> bool:
@@ -481,10 +490,6 @@ def _source(acc: Accumulator, labelled: dict[str, Accumulator]) -> str:
     if acc.all_constants:
         return "grounded"
     return "labelled" if any(acc is a for a in labelled.values()) else "effects"
-
-
-def _rename(atom: Atom, mapping: dict[str, str]) -> Atom:
-    return Atom(atom.name, tuple(mapping.get(t, t) for t in atom.args))
 
 
 def _effect_sort_key(effect: CanonicalEffect) -> tuple[list[str], list[str], tuple[str, ...]]:

@@ -59,3 +59,13 @@ class LearnerConfig:
     can raise forever at the highest value seen, unless a relational guard compares it with the
     problem's values; ``hull`` bounds every such fluent at the farthest value seen; ``open``
     adds nothing (see :mod:`cdi_plan.learn.unseen`)."""
+    inequalities: bool = True
+    """In labelled mode, require ``(not (= ?a ?b))`` of two parameters that could name one
+    object (their objects share a type) but never did, unless the other preconditions already
+    rule it out in the data: a precondition atom over both that no state seen had with one object
+    in both places (an irreflexive ``(link ?from ?to)``), or a positive and a negative
+    precondition that become one atom when ``?a = ?b`` (see
+    :mod:`cdi_plan.learn.implied`)."""
+    implied: bool = True
+    """In labelled mode, leave out a unary precondition the others imply in every sampled state
+    (goldminer's ``(clear ?x)`` where ``(robot-at ?x)``; see :mod:`cdi_plan.learn.implied`)."""

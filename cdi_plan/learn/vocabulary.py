@@ -36,6 +36,9 @@ class Vocabulary:
         """Binary predicates seen with ``(p a b)`` true and ``(p b a)`` false in one state."""
         self.always: frozenset[Atom] | None = None
         """The atoms true in every state seen (``None`` before the first)."""
+        self.reflexive: dict[str, set[tuple[int, int]]] = {}
+        """Per predicate, the argument positions ``(i, j)``, ``i < j``, some atom seen had
+        filled with one object (``(link a a)`` gives ``(0, 1)``)."""
 
     def declare_objects(self, objects: Mapping[str, str]) -> None:
         """Record object types (the most specific type of each object).
@@ -92,6 +95,15 @@ class Vocabulary:
                 f"{'numeric' if kind == 'predicate' else 'boolean'} earlier: "
                 "give each symbol one kind of value"
             )
+        if kind == "predicate" and len(set(atom.args)) < len(atom.args):
+            pairs = self.reflexive.setdefault(atom.name, set())
+            args = atom.args
+            pairs.update(
+                (i, j)
+                for i in range(len(args))
+                for j in range(i + 1, len(args))
+                if args[i] == args[j]
+            )
         positions = self._positions[kind].get(atom.name)
         if positions is None:
             self._positions[kind][atom.name] = [{a} for a in atom.args]
@@ -111,6 +123,13 @@ class Vocabulary:
     def functions(self) -> tuple[Signature, ...]:
         """Return the numeric function signatures, sorted by name."""
         return self._signatures("function")
+
+    def objects_at(self, name: str, position: int) -> frozenset[str]:
+        """Return the objects some atom of predicate ``name`` seen had at ``position``."""
+        positions = self._positions["predicate"].get(name)
+        if positions is None or position >= len(positions):
+            return frozenset()
+        return frozenset(positions[position])
 
     def is_predicate(self, name: str) -> bool:
         """Return whether ``name`` is a known predicate."""

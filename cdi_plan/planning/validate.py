@@ -62,6 +62,9 @@ def _why_not(op: Operator, state: State, args: tuple[str, ...]) -> str:
     if args in op.excluded:
         return "this grounding is excluded (it failed before)"
     b = op.binding(args)
+    same = sorted(f"{x} and {y}" for x, y in op.distinct if b[x] == b[y])
+    if same:
+        return f"{same[0]} must be different objects"
     missing = sorted(
         str(a) for a in (ground(x, b) for x in op.precondition) if a not in state.facts
     )
