@@ -167,33 +167,33 @@ def _tour(n: int) -> list[Transition]:
     return [_mine(cells[i], cells[(i + 1) % n]) for i in range(n)]
 
 
+def _cells(n: int) -> dict[str, str]:
+    return {f"c{i}": "cell" for i in range(n)}
+
+
+BLAST = T(
+    ["(robot-at c0)", "(clear c0)", "(clear c1)"], ["(robot-at c0)", "(clear c0)"], "(blast c1)"
+)
+"""A transition that changes ``(clear ...)``: so it is no type."""
+
+
 def test_a_changing_atom_the_others_imply_everywhere_is_left_out() -> None:
-    types = {f"c{i}": "cell" for i in range(12)}
-    blast = Transition(
-        S("(robot-at c0)", "(clear c0)", "(clear c1)"),
-        S("(robot-at c0)", "(clear c0)"),
-        Atom("blast", ("c1",)),
-    )  # (clear) changes: no type
-    move = _learn([*_tour(12), blast], types).operator("move")
+    types = _cells(12)
+    move = _learn([*_tour(12), BLAST], types).operator("move")
     assert A("(robot-at ?cell1)") in move.precondition
     assert A("(clear ?cell1)") not in move.precondition  # implied by (robot-at ?cell1)
     assert A("(clear ?cell2)") in move.precondition  # nothing implies it
-    kept = _learn([*_tour(12), blast], types, implied=False).operator("move")
+    kept = _learn([*_tour(12), BLAST], types, implied=False).operator("move")
     assert A("(clear ?cell1)") in kept.precondition
 
 
 def test_an_implication_seen_in_few_states_or_broken_once_is_not_trusted() -> None:
-    types = {f"c{i}": "cell" for i in range(12)}
-    blast = Transition(
-        S("(robot-at c0)", "(clear c0)", "(clear c1)"),
-        S("(robot-at c0)", "(clear c0)"),
-        Atom("blast", ("c1",)),
-    )
-    few = _learn([*_tour(4), blast], {f"c{i}": "cell" for i in range(4)}).operator("move")
+    types = _cells(12)
+    few = _learn([*_tour(4), BLAST], _cells(4)).operator("move")
     assert A("(clear ?cell1)") in few.precondition  # 5 states: under the 10 matches needed
     # the robot once stood on a cell that was not clear (in some state seen, not a pre-state)
     stand = Transition(S("(robot-at c5)"), S("(robot-at c5)", "(lit)"), Atom("light", ()))
-    broken = _learn([*_tour(12), blast, stand], types).operator("move")
+    broken = _learn([*_tour(12), BLAST, stand], types).operator("move")
     assert A("(clear ?cell1)") in broken.precondition
 
 
@@ -204,7 +204,7 @@ def test_a_type_written_as_a_predicate_is_never_left_out() -> None:
         Transition(State(t.state.facts | cells), State(t.next_state.facts | cells), t.action)
         for t in _tour(12)
     ]
-    move = _learn(data, {f"c{i}": "cell" for i in range(12)}).operator("move")
+    move = _learn(data, _cells(12)).operator("move")
     assert A("(cell ?cell1)") in move.precondition
 
 
