@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from cdi_plan.domain import OBJECT
 from cdi_plan.learn.codec import AtomIndex
 from cdi_plan.learn.context import Context
-from cdi_plan.learn.lifting import Lifter, variable
+from cdi_plan.learn.lifting import Lifter, repeated_positions, variable
 from cdi_plan.learn.numeric_rows import NumericRows
 from cdi_plan.learn.numeric_rows import changed as changed_fluents
 from cdi_plan.learn.shared import SharedPreconditions
@@ -150,19 +150,12 @@ class Accumulator:
         for objs, arg in zip(self.param_objects, args, strict=True):
             objs.add(arg)
         if len(set(args)) < len(args):
-            self._note_equal(args)
+            self.equal_positions |= repeated_positions(args)
         if self._add_constants(args, [*changed, *(s2.facts ^ s.facts)]):
             return
         lifter = self.lifter(args, s.facts, s2.facts)
         self._filter(args, lifter, s, s2)
         self._explain(lifter, s, s2, obs)
-
-    def _note_equal(self, args: tuple[str, ...]) -> None:
-        positions: dict[str, list[int]] = {}
-        for i, arg in enumerate(args):
-            positions.setdefault(arg, []).append(i)
-        for same in positions.values():
-            self.equal_positions.update((i, j) for k, i in enumerate(same) for j in same[k + 1 :])
 
     def _add_constants(self, args: tuple[str, ...], changed: list[Atom]) -> bool:
         """Make the non-argument objects of changed atoms constants; recompute if there are new."""

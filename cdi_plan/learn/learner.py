@@ -333,9 +333,10 @@ class OperatorLearner:
             candidates = self._evidence.negative_guards(acc, candidates, need)
         neg = {substitute(a, rename) for a in candidates}
         distinct: frozenset[tuple[str, str]] = frozenset()
-        if self.config.implied and self._labelled.get(name) is acc:
+        labelled = self._labelled.get(name) is acc  # the data-wide rules (learn/implied.py)
+        if self.config.implied and labelled:
             pre -= implied_atoms(pre, self._changed.__contains__, self._evidence)
-        if self.config.inequalities and self._labelled.get(name) is acc:
+        if self.config.inequalities and labelled:
             v = [rename[f"?{i}"] for i in range(acc.arity)]
             distinct = distinct_pairs(v, acc.param_objects, acc.equal_positions, self.vocabulary,
                                       pre, neg, self._evidence.satisfiable)  # fmt: skip

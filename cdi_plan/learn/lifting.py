@@ -20,10 +20,19 @@ __all__ = [
     "Lifter",
     "canonical_effect",
     "numeric_changes",
+    "repeated_positions",
     "variable",
 ]
 
 _MAX_PERMUTATIONS = 5040
+
+
+def repeated_positions(args: Sequence[str]) -> set[tuple[int, int]]:
+    """Return the positions ``(i, j)``, ``i < j``, holding one object (``(a b a)``: ``(0, 2)``)."""
+    places: dict[str, list[int]] = {}
+    for i, arg in enumerate(args):
+        places.setdefault(arg, []).append(i)
+    return {(i, j) for same in places.values() for k, i in enumerate(same) for j in same[k + 1 :]}
 
 
 def variable(i: int) -> str:

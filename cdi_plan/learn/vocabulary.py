@@ -11,6 +11,7 @@ from collections.abc import Iterable, Mapping
 
 from cdi_plan.domain import OBJECT, Signature
 from cdi_plan.exceptions import InputError
+from cdi_plan.learn.lifting import repeated_positions
 from cdi_plan.model import Atom, State
 
 __all__ = ["Vocabulary"]
@@ -96,14 +97,7 @@ class Vocabulary:
                 "give each symbol one kind of value"
             )
         if kind == "predicate" and len(set(atom.args)) < len(atom.args):
-            pairs = self.reflexive.setdefault(atom.name, set())
-            args = atom.args
-            pairs.update(
-                (i, j)
-                for i in range(len(args))
-                for j in range(i + 1, len(args))
-                if args[i] == args[j]
-            )
+            self.reflexive.setdefault(atom.name, set()).update(repeated_positions(atom.args))
         positions = self._positions[kind].get(atom.name)
         if positions is None:
             self._positions[kind][atom.name] = [{a} for a in atom.args]
